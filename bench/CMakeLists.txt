@@ -1,0 +1,11 @@
+# Benchmarks (Google Benchmark); speed is measured here, never asserted in tests.
+file(GLOB GX_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src ${GX_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE gx::ana gx::io benchmark::benchmark)
+  if(TARGET gx::sim)
+    target_link_libraries(${name} PRIVATE gx::sim)
+  endif()
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endforeach()

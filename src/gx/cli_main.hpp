@@ -1,0 +1,54 @@
+// The one place where typed exceptions become exit codes and one-line messages on stderr.
+#pragma once
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <functional>
+#include <iostream>
+#include <new>
+#include <string>
+
+#include "gx/errors.hpp"
+
+namespace gx {
+
+// Runs body(argc, argv) and maps exceptions: UsageError/CLI parse errors -> 2,
+// InputError -> 3, NoMatchError -> 4, anything else -> 1. Messages are one line: "TOOL: error: ...".
+inline int run_main(const char* tool, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return 0;  // --help
+    std::cerr << tool << ": usage error: " << e.what() << " (try --help)\n";
+    return kExitUsage;
+  } catch (const UsageError& e) {
+    std::cerr << tool << ": usage error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const InputError& e) {
+    std::cerr << tool << ": bad input: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const NoMatchError& e) {
+    std::cerr << tool << ": no match: " << e.what() << "\n";
+    return kExitNoMatch;
+  } catch (const std::bad_alloc&) {
+    std::cerr << tool << ": error: out of memory\n";
+    return kExitRuntime;
+  } catch (const std::exception& e) {
+    std::cerr << tool << ": error: " << e.what() << "\n";
+    return kExitRuntime;
+  }
+}
+
+// Full command line as one string, for provenance.
+inline std::string command_line(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) {
+    if (i) s += ' ';
+    s += argv[i];
+  }
+  return s;
+}
+
+}  // namespace gx

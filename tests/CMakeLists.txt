@@ -1,0 +1,39 @@
+# Tests mirror the source tree: tests/io <-> src, tests/analysis <-> analysis, ...
+# Each folder's *.cpp files form one GoogleTest executable; tests/cli/*.sh are end-to-end scripts.
+include(GoogleTest)
+set(GX_TEST_DEFS GX_SHARED_DIR="${GX_SHARED_DIR}" GX_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    GX_BINARY_DIR="${CMAKE_BINARY_DIR}")
+
+function(gx_add_test_folder folder)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  foreach(lib ${ARGN})
+    if(NOT TARGET ${lib})
+      return()
+    endif()
+  endforeach()
+  set(exe gx_${folder}_tests)
+  add_executable(${exe} ${srcs})
+  target_link_libraries(${exe} PRIVATE ${ARGN} GTest::gtest_main)
+  target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${exe} PRIVATE ${GX_TEST_DEFS})
+  gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${folder})
+endfunction()
+
+gx_add_test_folder(io gx::io gx::ana)
+gx_add_test_folder(analysis gx::ana gx::io)
+gx_add_test_folder(sim gx::sim gx::ana gx::io)
+gx_add_test_folder(segmentation gx::seg gx::ana gx::io)
+gx_add_test_folder(compare gx::cmp gx::ana gx::io)
+
+# End-to-end command-line tests: each script gets the bin dir, the shared dir and a scratch dir.
+file(GLOB GX_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(script ${GX_CLI_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME cli.${name}
+           COMMAND bash ${script} ${CMAKE_BINARY_DIR}/bin ${GX_SHARED_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_scratch/${name}
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli)
+endforeach()
