@@ -36,6 +36,7 @@ struct OrderOptions {
   double layer_gap_diameters = 0.5;   // region layer test: wall gap < this * d
   bool gt_include_self = true;        // eq 12 ensemble {i} + N12(i) (n = 13); false: N12 alone
   bool compute_gt = true;             // ignored when the packing has no velocities
+  int liquid_min_connections = 7;     // GT groups: fewer connected neighbours = liquid-like
 };
 
 struct OrderResult {
@@ -47,6 +48,15 @@ struct OrderResult {
   std::vector<int32_t> neighbours;                 // N x k, sorted by (distance, index)
   double F6 = 0, F6_cw = 0, F6_bw = 0, F6_core = 0, F6_top = 0;
   std::size_t n_included = 0, n_cw = 0, n_bw = 0, n_core = 0, n_top = 0, n_cw_and_bw = 0;
+  // Added: interior = core particles whose k neighbours are all core (no wall/top layer in the
+  // neighbourhood). Region F6 values are NaN when the region holds no included particle.
+  double F6_interior = 0;
+  std::size_t n_interior = 0;
+  std::vector<int32_t> connections;  // connected neighbours (CosSimi > threshold) per particle
+  // Mean GT of the paper's Fig. 4 groups (NaN when empty or without velocities); see
+  // granular_temperature.hpp for the group rules.
+  double gt_mean = 0, gt_highly_crystallised = 0, gt_moderately_ordered = 0, gt_liquid_like = 0;
+  double layer_diameter = 0;  // the d of the region layer test (mean diameter)
 };
 
 class OrderAnalysis {

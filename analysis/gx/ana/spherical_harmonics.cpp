@@ -1,0 +1,98 @@
+#include "gx/ana/spherical_harmonics.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "gx/errors.hpp"
+
+namespace gx::ana {
+
+SphericalHarmonics::SphericalHarmonics(int lmax) : lmax_(lmax) {
+  if (lmax < 0 || lmax > 200) throw UsageError("spherical harmonics: lmax must be in 0..200, got " + std::to_string(lmax));
+  const std::size_t n = count();
+  a_.assign(n, 0.0);
+  b_.assign(n, 0.0);
+  diag_.assign(lmax + 1, 0.0);
+  sub_.assign(lmax + 1, 0.0);
+  for (int m = 1; m <= lmax; ++m) diag_[m] = -std::sqrt((2.0 * m + 1.0) / (2.0 * m));
+  for (int m = 0; m <= lmax; ++m) sub_[m] = std::sqrt(2.0 * m + 3.0);
+  for (int l = 2; l <= lmax; ++l)
+    for (int m = 0; m <= l - 2; ++m) {
+      const double l2 = double(l) * l, m2 = double(m) * m, lm1 = double(l - 1);
+      a_[index(l, m)] = std::sqrt((4.0 * l2 - 1.0) / (l2 - m2));
+      b_[index(l, m)] = std::sqrt((lm1 * lm1 - m2) / (4.0 * lm1 * lm1 - 1.0));
+    }
+}
+
+void SphericalHarmonics::evaluate(double x, double y, double z, double* re, double* im) const {
+  const int L = lmax_;
+  // Pbar_l^m(z) into re[] first (polynomial part, phase included), then multiply by (x+iy)^m.
+  double pmm = 0.28209479177387814347;  // 1 / sqrt(4 pi)
+  for (int m = 0; m <= L; ++m) {
+    if (m > 0) pmm *= diag_[m];
+    re[index(m, m)] = pmm;
+    if (m + 1 <= L) re[index(m + 1, m)] = sub_[m] * z * pmm;
+    for (int l = m + 2; l <= L; ++l) {
+      const std::size_t id = index(l, m);
+      re[id] = a_[id] * (z * re[index(l - 1, m)] - b_[id] * re[index(l - 2, m)]);
+    }
+  }
+  // e^{i m phi} sin^m theta = (x + i y)^m, applied column by column.
+  double cr = 1.0, ci = 0.0;
+  for (int m = 0; m <= L; ++m) {
+    if (m > 0) {
+      const double t = cr * x - ci * y;
+      ci = cr * y + ci * x;
+      cr = t;
+    }
+    for (int l = m; l <= L; ++l) {
+      const std::size_t id = index(l, m);
+      const double p = re[id];
+      re[id] = p * cr;
+      im[id] = p * ci;
+    }
+  }
+}
+
+void SphericalHarmonics::accumulate(double x, double y, double z, double* rs, double* is,
+                                    const unsigned char* want) const {
+  const int L = lmax_;
+  double col[201];  // Pbar_l^m for the current m, l = m..L
+  double pmm = 0.28209479177387814347;
+  double cr = 1.0, ci = 0.0;
+  for (int m = 0; m <= L; ++m) {
+    if (m > 0) {
+      pmm *= diag_[m];
+      const double t = cr * x - ci * y;
+      ci = cr * y + ci * x;
+      cr = t;
+    }
+    col[m] = pmm;
+    if (m + 1 <= L) col[m + 1] = sub_[m] * z * pmm;
+    for (int l = m + 2; l <= L; ++l) {
+      const std::size_t id = index(l, m);
+      col[l] = a_[id] * (z * col[l - 1] - b_[id] * col[l - 2]);
+    }
+    for (int l = m; l <= L; ++l) {
+      if (want && !want[l]) continue;
+      const std::size_t id = index(l, m);
+      rs[id] += col[l] * cr;
+      is[id] += col[l] * ci;
+    }
+  }
+}
+
+std::complex<double> spherical_harmonic(int l, int m, const Vec3& v) {
+  if (l < 0 || m < -l || m > l) throw UsageError("spherical_harmonic: need 0 <= |m| <= l");
+  const double n = v.norm();
+  if (!(n > 0)) throw UsageError("spherical_harmonic: zero vector has no direction");
+  SphericalHarmonics sh(l);
+  std::vector<double> re(sh.count()), im(sh.count());
+  sh.evaluate(v[0] / n, v[1] / n, v[2] / n, re.data(), im.data());
+  const int am = m < 0 ? -m : m;
+  std::complex<double> y(re[SphericalHarmonics::index(l, am)], im[SphericalHarmonics::index(l, am)]);
+  if (m < 0) y = ((am % 2) ? -1.0 : 1.0) * std::conj(y);
+  return y;
+}
+
+}  // namespace gx::ana

@@ -1,0 +1,173 @@
+#include "gx/ana/steinhardt.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "gx/ana/spherical_harmonics.hpp"
+#include "gx/ana/wigner3j.hpp"
+#include "gx/errors.hpp"
+
+namespace gx::ana {
+
+Steinhardt::Steinhardt(std::vector<int> ls, std::vector<int> keep_qlm) : ls_(std::move(ls)) {
+  if (ls_.empty()) throw UsageError("Steinhardt: no degree l given");
+  for (std::size_t a = 0; a < ls_.size(); ++a) {
+    if (ls_[a] < 0 || ls_[a] > 32) throw UsageError("Steinhardt: l must be in 0..32, got " + std::to_string(ls_[a]));
+    for (std::size_t b = 0; b < a; ++b)
+      if (ls_[a] == ls_[b]) throw UsageError("Steinhardt: degree l = " + std::to_string(ls_[a]) + " given twice");
+  }
+  keep_.assign(ls_.size(), keep_qlm.empty());
+  for (int l : keep_qlm) {
+    auto it = std::find(ls_.begin(), ls_.end(), l);
+    if (it == ls_.end()) throw UsageError("Steinhardt: keep_qlm degree " + std::to_string(l) + " not in ls");
+    keep_[it - ls_.begin()] = true;
+  }
+}
+
+int Steinhardt::slot(int l) const {
+  auto it = std::find(ls_.begin(), ls_.end(), l);
+  if (it == ls_.end()) throw UsageError("Steinhardt: degree l = " + std::to_string(l) + " was not computed");
+  return static_cast<int>(it - ls_.begin());
+}
+
+const std::vector<double>& Steinhardt::Ql(int l) const { return Q_[slot(l)]; }
+const std::vector<double>& Steinhardt::Wl_hat(int l) const { return W_[slot(l)]; }
+bool Steinhardt::has_qlm(int l) const {
+  auto it = std::find(ls_.begin(), ls_.end(), l);
+  return it != ls_.end() && keep_[it - ls_.begin()];
+}
+const std::vector<double>& Steinhardt::qlm_re(int l) const {
+  const int s = slot(l);
+  if (!keep_[s]) throw UsageError("Steinhardt: q_lm of l = " + std::to_string(l) + " not stored");
+  return re_[s];
+}
+const std::vector<double>& Steinhardt::qlm_im(int l) const {
+  const int s = slot(l);
+  if (!keep_[s]) throw UsageError("Steinhardt: q_lm of l = " + std::to_string(l) + " not stored");
+  return im_[s];
+}
+std::complex<double> Steinhardt::qlm(int l, std::size_t i, int m) const {
+  const auto& re = qlm_re(l);
+  const auto& im = qlm_im(l);
+  if (m < -l || m > l) throw UsageError("Steinhardt::qlm: |m| > l");
+  const int am = std::abs(m);
+  std::complex<double> q(re[i * (l + 1) + am], im[i * (l + 1) + am]);
+  if (m < 0) q = ((am % 2) ? -1.0 : 1.0) * std::conj(q);
+  return q;
+}
+
+void Steinhardt::compute(const NeighbourList& nl, const Vec3List& positions, const Container& container) {
+  const std::size_t n = positions.size();
+  if (nl.size() != n) throw UsageError("Steinhardt: neighbour list and positions differ in size");
+  const Periodicity per = Periodicity::of(container);
+  const int k = nl.k();
+  n_ = n;
+  const int nl_count = static_cast<int>(ls_.size());
+  const int lmax = *std::max_element(ls_.begin(), ls_.end());
+  const SphericalHarmonics sh(lmax);
+  std::vector<unsigned char> want(lmax + 1, 0);
+  for (int l : ls_) want[l] = 1;
+  // W-hat numerator terms. For even l, (l l l; m1 m2 m3) is symmetric under column permutations
+  // and Re(q_m1 q_m2 q_m3) is too, so only sorted m1 <= m2 <= m3 are kept, weighted by their
+  // number of distinct permutations (exact small integers: same value as the full sum up to
+  // summation order).
+  std::vector<std::vector<Wigner3jTable::Entry>> w3j;
+  for (int l : ls_) {
+    Wigner3jTable t(l);
+    std::vector<Wigner3jTable::Entry> e;
+    for (const auto& x : t.entries) {
+      if (l % 2 == 0) {
+        if (!(x.m1 <= x.m2 && x.m2 <= x.m3)) continue;
+        const int mult = (x.m1 == x.m2 && x.m2 == x.m3) ? 1 : (x.m1 == x.m2 || x.m2 == x.m3) ? 3 : 6;
+        e.push_back({x.m1, x.m2, x.m3, mult * x.value});
+      } else {
+        e.push_back(x);
+      }
+    }
+    w3j.push_back(std::move(e));
+  }
+  Q_.assign(nl_count, std::vector<double>(n));
+  W_.assign(nl_count, std::vector<double>(n));
+  re_.assign(nl_count, {});
+  im_.assign(nl_count, {});
+  for (int s = 0; s < nl_count; ++s)
+    if (keep_[s]) {
+      re_[s].assign(n * (ls_[s] + 1), 0.0);
+      im_[s].assign(n * (ls_[s] + 1), 0.0);
+    }
+  std::atomic<int64_t> bad_i{-1};
+  std::atomic<int64_t> bad_j{-1};
+  const double inv_k = 1.0 / k;
+  const double four_pi = 4.0 * 3.14159265358979323846;
+  double inv_edge[3];
+  for (int a = 0; a < 3; ++a) inv_edge[a] = per.periodic[a] ? 1.0 / per.edges[a] : 0.0;
+
+#pragma omp parallel
+  {
+    const std::size_t nc = sh.count();
+    std::vector<double> ar(nc), ai(nc);
+    std::vector<double> fr(2 * lmax + 1), fi(2 * lmax + 1);  // q_lm for m = -l..l
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      std::fill(ar.begin(), ar.end(), 0.0);
+      std::fill(ai.begin(), ai.end(), 0.0);
+      const int32_t* nb = nl.neighbours(i);
+      const Vec3& ri = positions[i];
+      for (int t = 0; t < k; ++t) {
+        const Vec3& rj = positions[nb[t]];
+        double d[3] = {rj[0] - ri[0], rj[1] - ri[1], rj[2] - ri[2]};
+        for (int a = 0; a < 3; ++a)
+          if (per.periodic[a]) d[a] -= per.edges[a] * std::nearbyint(d[a] * inv_edge[a]);
+        const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        if (!(r2 > 0)) {
+          int64_t expected = -1;
+          if (bad_i.compare_exchange_strong(expected, static_cast<int64_t>(i))) bad_j = nb[t];
+          continue;
+        }
+        const double inv = 1.0 / std::sqrt(r2);
+        sh.accumulate(d[0] * inv, d[1] * inv, d[2] * inv, ar.data(), ai.data(), want.data());
+      }
+      for (int s = 0; s < nl_count; ++s) {
+        const int l = ls_[s];
+        const std::size_t base = SphericalHarmonics::index(l, 0);
+        double sum2 = 0;
+        for (int m = 0; m <= l; ++m) {
+          const double qr = ar[base + m] * inv_k, qi = ai[base + m] * inv_k;
+          fr[l + m] = qr;
+          fi[l + m] = qi;
+          const double sg = (m % 2) ? -1.0 : 1.0;
+          fr[l - m] = sg * qr;
+          fi[l - m] = -sg * qi;
+          sum2 += (m == 0 ? 1.0 : 2.0) * (qr * qr + qi * qi);
+          if (keep_[s]) {
+            re_[s][i * (l + 1) + m] = qr;
+            im_[s][i * (l + 1) + m] = qi;
+          }
+        }
+        const double Q = std::sqrt(four_pi / (2.0 * l + 1.0) * sum2);
+        Q_[s][i] = Q;
+        double W = 0.0;
+        if (Q >= 1e-6) {
+          double num = 0.0;
+          for (const auto& e : w3j[s]) {
+            const double ar1 = fr[l + e.m1], ai1 = fi[l + e.m1];
+            const double ar2 = fr[l + e.m2], ai2 = fi[l + e.m2];
+            const double ar3 = fr[l + e.m3], ai3 = fi[l + e.m3];
+            const double pr = ar1 * ar2 - ai1 * ai2, pi = ar1 * ai2 + ai1 * ar2;
+            num += e.value * (pr * ar3 - pi * ai3);
+          }
+          W = num / (sum2 * std::sqrt(sum2));
+        }
+        W_[s][i] = W;
+      }
+    }
+  }
+  if (bad_i >= 0)
+    throw InputError("", "coincident particles (distance 0, no bond direction): indices " +
+                             std::to_string(bad_i.load()) + " and " + std::to_string(bad_j.load()));
+}
+
+}  // namespace gx::ana

@@ -1,0 +1,190 @@
+// compare: an XCT packing and a DEM trajectory side by side at the same overall order F6.
+//   compare --exp EXP --sim SIM -o OUT [--pick first|nearest|all] [--match-region none|cw|bw|core]
+//           [--allow-outside] [--bootstrap B] [--palette default|paper|cb] [--no-figures]
+//           [--threads N] [--seed S] [--units-d] [--frequency HZ] [--length-unit U]
+// Exit codes: 0 ok, 2 usage, 3 bad input, 4 no match (F6_exp outside the trajectory's range).
+// OUT is written atomically as a whole: everything goes into a temporary folder beside OUT, which
+// is renamed onto OUT at the end (an existing OUT is replaced only then); a failed run leaves OUT
+// untouched and removes the temporary folder.
+// Hidden: --make-synthetic PATH [--frames T] [--particles N] [--seed S] writes a synthetic
+// jittered-FCC trajectory (gx/cmp/synthetic.hpp) for tests and bench/compare_perf.sh; with
+// --synthetic-exp K one frame at frame K's noise level, independent noise (a known answer).
+#include <omp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+
+#include "gx/cli_main.hpp"
+#include "gx/cmp/compare_run.hpp"
+#include "gx/cmp/figures.hpp"
+#include "gx/cmp/report.hpp"
+#include "gx/cmp/side_metrics.hpp"
+#include "gx/cmp/synthetic.hpp"
+#include "gx/errors.hpp"
+#include "gx/formats.hpp"
+#include "gx/h5md.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double elapsed_s() {
+  static const auto t0 = std::chrono::steady_clock::now();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string at() {
+  char buf[64];
+  // Wall time and the process's CPU time (all threads): on a loaded machine the two differ.
+  std::snprintf(buf, sizeof buf, "[%.1f s wall, %.1f s cpu] ", elapsed_s(),
+                static_cast<double>(std::clock()) / CLOCKS_PER_SEC);
+  return buf;
+}
+
+// Temporary output folder that removes itself unless committed.
+class TempDir {
+ public:
+  explicit TempDir(const fs::path& final_dir) : final_(final_dir) {
+    fs::path parent = final_.parent_path();
+    if (parent.empty()) parent = ".";
+    if (!fs::is_directory(parent)) throw gx::UsageError("output folder's parent does not exist: " + parent.string());
+    temp_ = parent / (final_.filename().string() + ".tmp." + std::to_string(::getpid()));
+    fs::remove_all(temp_);
+    fs::create_directory(temp_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    if (!committed_) fs::remove_all(temp_, ec);
+  }
+  const fs::path& path() const { return temp_; }
+  void commit() {
+    std::error_code ec;
+    fs::path old;
+    if (fs::exists(final_)) {
+      if (!fs::is_directory(final_)) throw gx::UsageError("output exists and is not a folder: " + final_.string());
+      old = final_.parent_path() / (final_.filename().string() + ".old." + std::to_string(::getpid()));
+      fs::rename(final_, old);
+    }
+    fs::rename(temp_, final_);
+    committed_ = true;
+    if (!old.empty()) fs::remove_all(old, ec);
+  }
+
+ private:
+  fs::path final_, temp_;
+  bool committed_ = false;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return gx::run_main("compare", [&]() -> int {
+    CLI::App app{"Compare an XCT packing with a DEM trajectory at equal F6 (distances, figures, report)"};
+    std::string exp_path, sim_path, out_dir, pick = "first", region = "none", palette = "default", length_unit = "m";
+    int bootstrap = 200, threads = 0, noise_splits = 10;
+    uint64_t seed = 20240611;
+    bool allow_outside = false, no_figures = false, units_d = false;
+    double frequency = 0.0, timestep = 0.0;
+    std::string synth_path;
+    std::size_t synth_frames = 200, synth_particles = 5000;
+    long synth_exp = -1;
+    app.add_option("--exp", exp_path, "experiment: exp.h5 (one frame) or an importable file (dump, xyz, csv)");
+    app.add_option("--sim", sim_path, "simulation: sim.h5 (T frames) or an importable file");
+    app.add_option("-o,--out", out_dir, "output folder (written atomically)");
+    app.add_option("--pick", pick, "which crossing of F6_exp: first | nearest | all")->capture_default_str();
+    app.add_option("--match-region", region, "also match by region F6: none | cw | bw | core")->capture_default_str();
+    app.add_flag("--allow-outside", allow_outside, "F6_exp outside the trajectory's range: compare with the closest frame instead of exiting 4");
+    app.add_option("--bootstrap", bootstrap, "bootstrap replicates B for the intervals (0: none)")->capture_default_str()->check(CLI::Range(0, 100000));
+    app.add_option("--noise-splits", noise_splits, "random half splits of the experiment for the noise floor")->capture_default_str()->check(CLI::Range(1, 10000));
+    app.add_option("--palette", palette, "colours: default (viridis) | paper | cb (Okabe-Ito classes)")->capture_default_str();
+    app.add_flag("--no-figures", no_figures, "write figure data and scripts but do not run gnuplot");
+    app.add_option("--threads", threads, "OpenMP threads (0: default)")->check(CLI::Range(0, 1024));
+    app.add_option("--seed", seed, "seed of the bootstrap, the noise floor and the subsampling")->capture_default_str();
+    app.add_flag("--units-d", units_d, "compare sides whose length units or diameters disagree in units of d");
+    app.add_option("--frequency", frequency, "vibration frequency in Hz for the period count (default: from the simulation's parameters)");
+    app.add_option("--timestep", timestep, "simulation time step in s: time = step * DT (for dumps, which carry steps only)")->check(CLI::NonNegativeNumber);
+    app.add_option("--length-unit", length_unit, "unit of text inputs without units: m mm um cm 1 d")->capture_default_str();
+    app.add_option("--make-synthetic", synth_path, "")->group("");  // hidden: test/benchmark generator
+    app.add_option("--frames", synth_frames, "")->group("");
+    app.add_option("--particles", synth_particles, "")->group("");
+    // With --make-synthetic: one frame, frame K's noise level drawn with independent noise.
+    app.add_option("--synthetic-exp", synth_exp, "")->group("");
+    app.parse(argc, argv);
+    if (threads > 0) omp_set_num_threads(threads);
+
+    if (!synth_path.empty()) {
+      gx::cmp::SyntheticOptions so;
+      so.frames = synth_frames;
+      so.particles = synth_particles;
+      so.seed = seed;
+      gx::Trajectory t;
+      if (synth_exp >= 0) {
+        const auto k = static_cast<std::size_t>(synth_exp);
+        t.frames.push_back(gx::cmp::make_synthetic_frame(so, k, gx::cmp::synthetic_sigma(so, k), seed + 1000003));
+      } else {
+        t = gx::cmp::make_synthetic_trajectory(so);
+      }
+      for (auto& f : t.frames) f.provenance.command_line = gx::command_line(argc, argv);
+      gx::write_h5md(synth_path, t);
+      std::cerr << "compare: wrote " << t.frames.size() << " synthetic frames of " << synth_particles << " particles to "
+                << synth_path << "\n";
+      return gx::kExitOk;
+    }
+    if (exp_path.empty() || sim_path.empty() || out_dir.empty())
+      throw gx::UsageError("--exp, --sim and -o are required");
+
+    gx::cmp::CompareOptions co;
+    co.match.pick = gx::cmp::parse_pick(pick);
+    co.match.frequency = frequency;
+    co.match_region = gx::cmp::parse_match_region(region);
+    co.allow_outside = allow_outside;
+    co.units_d = units_d;
+    co.timestep = timestep;
+    co.bootstrap.replicates = bootstrap;
+    co.bootstrap.seed = seed;
+    co.noise_splits = noise_splits;
+    co.energy.seed = seed + 1;
+    co.energy_per_frame.seed = seed + 2;
+    co.energy_bootstrap.seed = seed + 3;
+    gx::cmp::FigureOptions fo;
+    fo.palette = gx::cmp::parse_palette(palette);
+    fo.render = !no_figures;
+    gx::metres_per_unit(length_unit);  // validates the unit (UsageError)
+
+    gx::cmp::SideOptions so;
+    so.length_unit = length_unit;
+    elapsed_s();
+    std::cerr << "compare: " << at() << "reading the experiment " << exp_path << "\n";
+    gx::cmp::SideLoader exp(so);
+    exp.load(exp_path);
+    std::cerr << "compare: " << at() << "reading the simulation " << sim_path << "\n";
+    gx::cmp::SideLoader sim(so);
+    sim.load(sim_path);
+    std::cerr << "compare: " << at() << "matching and distances (" << sim.frames().size() << " frames)\n";
+    gx::cmp::CompareRun run(co);
+    run.compute(exp, sim);
+    const gx::cmp::CompareResult& r = run.result();
+
+    TempDir tmp{fs::path(out_dir)};
+    std::cerr << "compare: " << at() << "figures\n";
+    gx::cmp::FigureWriter fw(fo);
+    fw.write(r, exp, sim, tmp.path().string());
+    gx::cmp::ReportContext ctx;
+    ctx.command_line = gx::command_line(argc, argv);
+    ctx.created = gx::utc_now_iso8601();
+    ctx.palette = fo.palette;
+    ctx.warnings = r.warnings;
+    for (const auto& w : fw.warnings()) ctx.warnings.push_back(w);
+    std::cerr << "compare: " << at() << "reports\n";
+    gx::cmp::write_reports(r, fw.figures(), ctx, tmp.path().string());
+    tmp.commit();
+    std::cerr << "compare: " << at() << "done\n";
+    for (const auto& w : ctx.warnings) std::cerr << "compare: warning: " << w << "\n";
+    std::cout << gx::cmp::summary_text(r) << "report: " << (fs::path(out_dir) / "report.md").string() << "\n";
+    return gx::kExitOk;
+  });
+}

@@ -1,0 +1,161 @@
+// demsim: the built-in DEM simulator of the seed paper's protocol (see sim/gx/sim/protocol.hpp).
+//   demsim run [PROTOCOL.toml] [--preset D30] [--set key=value ...] [--initial PACKING] [--like exp.h5]
+//              [--until-F6 X] -o sim.h5 [--checkpoint FILE]
+//   demsim resume CHECKPOINT
+//   demsim export-liggghts [PROTOCOL.toml] [--preset ..] [--set ..] -o DIR
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <cmath>
+#include <iostream>
+
+#include "gx/atomic_file.hpp"
+#include "gx/cli_main.hpp"
+#include "gx/errors.hpp"
+#include "gx/formats.hpp"
+#include "gx/h5md.hpp"
+#include "gx/sim/checkpoint.hpp"
+#include "gx/sim/config.hpp"
+#include "gx/sim/liggghts_export.hpp"
+#include "gx/sim/protocol.hpp"
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_signal(int sig) {
+  if (g_interrupted) {  // second signal: give up at once
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+  }
+  g_interrupted = 1;
+}
+void install_signal_handlers() {
+  // Make gx::AtomicOutput install its handlers first (once), then take over: a signal only sets a
+  // flag; the run writes a checkpoint, closes sim.h5 and exits.
+  gx::register_temp_for_signal_cleanup("");
+  gx::unregister_temp_for_signal_cleanup("");
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+}
+
+struct ConfigOptions {
+  std::string protocol, preset, initial, like;
+  std::vector<std::string> sets;
+  double until_f6 = -1;
+};
+
+void add_config_options(CLI::App* app, ConfigOptions& o) {
+  app->add_option("protocol", o.protocol, "protocol file (TOML); every key: docs/demsim.md")->check(CLI::ExistingFile);
+  app->add_option("--preset", o.preset, "Table 1 geometry: D30, D40, D50, D60");
+  app->add_option("--set", o.sets, "override one key: section.key=value (repeatable)");
+}
+
+gx::sim::Config build_config(const ConfigOptions& o) {
+  gx::sim::Config c;
+  if (!o.preset.empty()) c.apply_preset(o.preset);
+  if (!o.protocol.empty()) c.load_toml(o.protocol);
+  if (!o.like.empty()) {
+    const gx::Packing f = gx::read_h5md_frame(o.like, 0);
+    if (f.size() == 0) throw gx::InputError(o.like, "no particles");
+    double rsum = 0, top = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      rsum += f.radius[i];
+      top = std::max(top, f.position[i].z() + f.radius[i]);
+    }
+    if (f.container.kind != gx::Container::Kind::cylinder || !(f.container.cylinder.radius > 0))
+      throw gx::InputError(o.like, "not a cylinder packing: --like needs the container diameter");
+    const double h = std::isfinite(f.container.cylinder.height) ? f.container.cylinder.height : top;
+    auto num = [](double v) {
+      std::ostringstream s;
+      s.precision(17);
+      s << v;
+      return s.str();
+    };
+    c.set_value("container.diameter", num(2 * f.container.cylinder.radius), "");
+    c.set_value("particles.diameter", num(2 * rsum / f.size()), "");
+    c.set_value("particles.count", std::to_string(f.size()), "");
+    c.set_value("container.height", num(h), "");
+  }
+  if (o.until_f6 >= 0) {
+    std::ostringstream s;
+    s.precision(17);
+    s << o.until_f6;
+    c.set_value("until_f6", s.str(), "");
+  }
+  for (const auto& s : o.sets) c.set(s);
+  return c;
+}
+
+int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::string& ckpt) {
+  install_signal_handlers();
+  const bool done = proto.run([] { return g_interrupted != 0; }, &std::cerr);
+  if (!done) {
+    std::cerr << "demsim: interrupted; " << out << " holds " << proto.state().frames_written
+              << " frames; continue with: demsim resume " << ckpt << "\n";
+    return 130;
+  }
+  std::cerr << "demsim: wrote " << out << " (" << proto.state().frames_written << " frames)\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return gx::run_main("demsim", [&]() -> int {
+    CLI::App app{"demsim: DEM simulation of the vibrated sphere packing protocol (seed paper, Table 1)"};
+    app.require_subcommand(1);
+    ConfigOptions ro, eo;
+    std::string out, ckpt, resume_path, deck_dir;
+    auto* run = app.add_subcommand("run", "insert, settle, vibrate, relax; write sim.h5");
+    add_config_options(run, ro);
+    run->add_option("--initial", ro.initial, "start from this packing (sim.h5 frame 0, exp.h5, LIGGGHTS dump, xyz)");
+    run->add_option("--like", ro.like, "take D, d, N and bed height from this experiment (exp.h5)");
+    run->add_option("--until-F6", ro.until_f6, "stop vibrating when F6 reaches this value");
+    run->add_option("-o,--output", out, "output sim.h5")->required();
+    run->add_option("--checkpoint", ckpt, "checkpoint file (default: OUTPUT.ckpt)");
+    auto* res = app.add_subcommand("resume", "continue a run from its checkpoint");
+    res->add_option("checkpoint", resume_path, "checkpoint file")->required();
+    auto* exp = app.add_subcommand("export-liggghts", "write a LIGGGHTS input deck for the same protocol");
+    add_config_options(exp, eo);
+    exp->add_option("-o,--output", deck_dir, "output folder of the deck")->required();
+    app.parse(argc, argv);  // parse errors reach gx::run_main (exit 2)
+    (void)gx::command_line;
+
+    if (*run) {
+      const gx::sim::Config cfg = build_config(ro);
+      if (ckpt.empty()) ckpt = out + ".ckpt";
+      gx::sim::Protocol proto(cfg, out, ckpt);
+      gx::sim::print_settings(std::cerr, proto.settings());
+      if (!ro.initial.empty()) {
+        gx::Trajectory t = gx::read_any(ro.initial);
+        if (t.frames.empty()) throw gx::InputError(ro.initial, "no frames");
+        gx::Packing& f = t.frames.front();
+        f.provenance.input_path = ro.initial;
+        gx::validate_packing(f, ro.initial);
+        proto.start_from_packing(f);
+      } else {
+        proto.insert_random();
+      }
+      return run_protocol(proto, out, ckpt);
+    }
+    if (*res) {
+      const gx::sim::CheckpointHeader h = gx::sim::read_checkpoint_header(resume_path);
+      gx::sim::Config cfg;
+      cfg.set_all(h.config);
+      gx::sim::Protocol proto(cfg, h.output_path, resume_path);
+      gx::sim::print_settings(std::cerr, proto.settings());
+      proto.resume();
+      std::cerr << "demsim: resuming at t = " << proto.system().time() << " s, step " << proto.system().step_count()
+                << ", " << proto.state().periods_done << " periods done\n";
+      return run_protocol(proto, h.output_path, resume_path);
+    }
+    if (*exp) {
+      const gx::sim::Config cfg = build_config(eo);
+      const gx::sim::RunSettings s = gx::sim::derive_settings(cfg);
+      gx::sim::write_liggghts_deck(deck_dir, cfg, s);
+      std::cerr << "demsim: wrote " << deck_dir << "/in.demsim (run: cd " << deck_dir << " && liggghts -in in.demsim)\n";
+      return 0;
+    }
+    return 0;
+  });
+}

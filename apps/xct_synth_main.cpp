@@ -1,0 +1,110 @@
+// xct-synth: render a packing (exp.h5, sim.h5 frame, xyz, dump, csv) as a realistic XCT volume
+// (multi-page TIFF with ImageJ voxel-size tags) and write the ground truth beside it
+// (<out stem>.truth.csv). `--generate N` makes a random dense packing in a cylinder instead
+// (gx/seg/synthetic_packing.hpp documents the algorithm).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "gx/cli_main.hpp"
+#include "gx/errors.hpp"
+#include "gx/formats.hpp"
+#include "gx/seg/synth_render.hpp"
+#include "gx/seg/synthetic_packing.hpp"
+#include "gx/seg/volume_io.hpp"
+
+int main(int argc, char** argv) {
+  return gx::run_main("xct-synth", [&]() -> int {
+    CLI::App app{"Render a bead packing as a synthetic XCT volume with ground truth"};
+    std::string input, output, preset, crop, frame_sel;
+    int generate = 0;
+    double gen_container_d = 0, gen_poly = 0;
+    std::size_t frame = std::size_t(-1);
+    gx::seg::SynthParams P;
+    bool no_container = false;
+    uint64_t gen_seed = 1;
+    app.add_option("packing", input, "packing file (exp.h5, sim.h5 [last frame], xyz, dump, csv)");
+    app.add_option("-o,--output", output, "output TIFF (multi-page)")->required();
+    app.add_option("--generate", generate, "instead of a file: random dense packing of N beads (2.3 mm) in a cylinder");
+    app.add_option("--generate-container-diameters", gen_container_d, "with --generate: cylinder inner diameter in bead diameters (default: bed as high as wide)");
+    app.add_option("--generate-polydispersity", gen_poly, "with --generate: relative sd of the radii");
+    app.add_option("--generate-seed", gen_seed, "with --generate: random seed");
+    app.add_option("--frame", frame, "frame of a trajectory (default: last)");
+    app.add_option("--preset", preset, "clean | moderate | hard (set blur, noise, rings, cupping, FOV; later options override)")
+        ->check(CLI::IsMember({"clean", "moderate", "hard", "als"}));
+    app.add_option("--voxels-per-diameter", P.voxels_per_diameter, "voxels per mean bead diameter")->check(CLI::Range(3.0, 200.0));
+    auto* o_blur = app.add_option("--blur", P.blur, "PSF Gaussian sigma (voxels)");
+    auto* o_noise = app.add_option("--noise", P.noise, "Gaussian noise sd (grey values)");
+    auto* o_pois = app.add_option("--poisson", P.poisson_scale, "Poisson noise: counts per grey unit (0: off)");
+    auto* o_rings = app.add_option("--rings", P.rings, "ring-artefact amplitude sd (grey values)");
+    auto* o_roff = app.add_option("--rotation-offset", P.rotation_offset, "distance of the rotation axis (ring centre) from the container axis (voxels)");
+    auto* o_cup = app.add_option("--cupping", P.cupping, "relative darkening of the centre (0..1)");
+    auto* o_fov = app.add_flag("--fov", P.fov_mask, "zero outside the circular field of view");
+    app.add_flag("--no-container", no_container, "do not render the wall and plate");
+    app.add_option("--wall-thickness", P.wall_thickness, "wall thickness (bead diameters)");
+    app.add_option("--plate-thickness", P.plate_thickness, "plate thickness (bead diameters)");
+    app.add_option("--grey", P.mu_bead, "bead grey value");
+    app.add_option("--grey-pore", P.mu_pore, "pore grey value");
+    app.add_option("--grey-wall", P.mu_wall, "wall/plate grey value");
+    app.add_option("--crop", crop, "z-range z0:z1 of the output (voxels; beads cut at top and bottom)");
+    app.add_option("--crop-xy", P.crop_xy, "voxels removed on each side in x and y");
+    app.add_option("--bits", P.bits, "8 or 16")->check(CLI::IsMember({8, 16}));
+    app.add_option("--seed", P.seed, "noise/ring random seed");
+    app.add_option("--physical-diameter", P.physical_diameter_mm, "dimensionless packings: mean bead diameter in mm (default 2.3)");
+    CLI11_PARSE(app, argc, argv);
+    if (preset == "clean") { P.blur = 0.6; P.noise = 2.0; P.rings = 0; P.cupping = 0; }
+    else if (preset == "moderate") { P.blur = 1.0; P.noise = 8.8; P.rings = 3.0; P.rotation_offset = 5; P.cupping = 0.05; }
+    else if (preset == "hard") { P.blur = 1.4; P.noise = 10.0; P.poisson_scale = 1.0; P.rings = 6.0; P.rotation_offset = 9; P.cupping = 0.15; P.fov_mask = true; }
+    else if (preset == "als") { P.blur = 1.0; P.noise = 4.0; P.rings = 8.0; P.rotation_offset = 0; P.cupping = 0.05; }
+    // Explicit options win over the preset: re-parse them.
+    if (!preset.empty()) {
+      CLI::App again;
+      again.allow_extras();
+      again.add_option("--blur", P.blur); again.add_option("--noise", P.noise); again.add_option("--poisson", P.poisson_scale);
+      again.add_option("--rings", P.rings); again.add_option("--rotation-offset", P.rotation_offset); again.add_option("--cupping", P.cupping);
+      bool fov = P.fov_mask;
+      auto* f = again.add_flag("--fov", fov);
+      again.parse(argc, argv);
+      if (f->count()) P.fov_mask = true;
+      (void)o_blur; (void)o_noise; (void)o_pois; (void)o_rings; (void)o_roff; (void)o_cup; (void)o_fov;
+    }
+    P.container = !no_container;
+    if (!crop.empty()) {
+      int a = 0, b = -1;
+      if (std::sscanf(crop.c_str(), "%d:%d", &a, &b) != 2 || a < 0 || b <= a) throw gx::UsageError("--crop expects z0:z1 with 0 <= z0 < z1");
+      P.crop_z0 = a; P.crop_z1 = b;
+    }
+    gx::Packing pk;
+    if (generate > 0) {
+      gx::seg::SyntheticPackingParams sp;
+      sp.n = generate;
+      sp.radius = 1.15e-3;
+      sp.polydispersity = gen_poly;
+      sp.seed = gen_seed;
+      if (gen_container_d > 0) sp.container_radius = 0.5 * gen_container_d * 2 * sp.radius;
+      std::cerr << "xct-synth: generating a random packing of " << generate << " beads\n";
+      pk = gx::seg::make_synthetic_packing(sp);
+    } else {
+      if (input.empty()) throw gx::UsageError("give a packing file or --generate N");
+      gx::Trajectory t = gx::read_any(input);
+      if (t.frames.empty()) throw gx::InputError(input, "no frames");
+      pk = frame == std::size_t(-1) ? t.frames.back() : t.frames.at(std::min(frame, t.frames.size() - 1));
+      pk.provenance.input_path = input;
+      if (pk.length_unit == "1" || pk.length_unit == "d") {
+        if (P.physical_diameter_mm <= 0) P.physical_diameter_mm = 2.3;
+      }
+    }
+    gx::seg::SynthTruth truth;
+    std::cerr << "xct-synth: rendering\n";
+    gx::seg::Volume v = gx::seg::render_synthetic(pk, P, &truth);
+    std::filesystem::path op(output);
+    const std::string truth_path = (op.parent_path() / (op.stem().string() + ".truth.csv")).string();
+    gx::seg::write_tiff_stack(output, v, P.bits);
+    gx::seg::write_truth_csv(truth_path, truth, v);
+    std::cerr << "xct-synth: wrote " << output << " (" << v.nx << "x" << v.ny << "x" << v.nz << ", " << P.bits
+              << "-bit, voxel " << truth.voxel_size_mm << " mm, " << truth.id.size() << " beads) and " << truth_path << "\n";
+    return 0;
+  });
+}

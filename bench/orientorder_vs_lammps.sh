@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Order metrics, granxtal vs LAMMPS `compute orientorder/atom nnn 12 degrees 2 4 6 wl/hat yes`,
+# on the same random dense packings (made by LAMMPS itself), in the same run.
+# Usage: bench/orientorder_vs_lammps.sh [BUILD_DIR] [N ...]   (default N: 10000 100000 1000000)
+# Prints one table row per N: LAMMPS compute seconds (run with the compute minus the same run
+# without it), granxtal metric seconds (full set: Q4 Q6 W4 W6 S6 f6 class region GT), ratio,
+# peak RSS of both, and the largest per-particle difference of Q4/Q6/W4/W6.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+build=$(cd "${1:-$here/build}" && pwd); shift || true
+sizes=("$@"); [ ${#sizes[@]} -gt 0 ] || sizes=(10000 100000 1000000)
+work=${GX_BENCH_WORK:-/tmp/gx_bench_orientorder}; mkdir -p "$work"; cd "$work"
+cp "$here/bench/lammps_gen_random_dense.in" gen.in
+cp "$here/bench/lammps_orientorder.in" oo.in
+PY=/usr/bin/python3
+printf "%-9s %-8s %-12s %-12s %-8s %-12s %-12s %-10s\n" N threads lammps_s granxtal_s ratio lammps_MiB gx_MiB max_diff
+for N in "${sizes[@]}"; do
+  [ -f pack_$N.dump ] || lmp -in gen.in -var N "$N" -log none -screen none
+  t_with=$( { /usr/bin/time -f "%e %M" lmp -in oo.in -var N "$N" -var withcompute 1 -log none -screen none; } 2>&1 | tail -1)
+  t_without=$( { /usr/bin/time -f "%e %M" lmp -in oo.in -var N "$N" -var withcompute 0 -log none -screen none; } 2>&1 | tail -1)
+  lmp_s=$($PY -c "print(f'{float(\"${t_with% *}\") - float(\"${t_without% *}\"):.3f}')")
+  lmp_mib=$(( ${t_with#* } / 1024 ))
+  for th in 1 2; do
+    out=$( { OMP_NUM_THREADS=$th /usr/bin/time -f "RSS %M" "$build/bin/analyze" pack_$N.dump --radius 0.5 --no-voronoi \
+             --timing -q --csv gx_$N.csv; } 2>&1 )
+    gx_s=$(echo "$out" | sed -n 's/.*metrics \([0-9.]*\) s.*/\1/p')
+    gx_mib=$(( $(echo "$out" | sed -n 's/^RSS \([0-9]*\)/\1/p') / 1024 ))
+    diff=-
+    if [ "$N" -le 100000 ] && [ $th -eq 1 ]; then
+      lmp -in oo.in -var N "$N" -var withcompute 1 -var dumpout 1 -log none -screen none
+      diff=$($PY - "$N" <<'PYEOF'
+import sys, numpy as np
+N = sys.argv[1]
+ref = np.loadtxt(f"oo_{N}.dump", skiprows=9)
+ref = ref[np.argsort(ref[:, 0])]
+gx = np.genfromtxt(f"gx_{N}.csv", delimiter=",", names=True, dtype=None, encoding=None)
+ours = np.column_stack([gx["Q4"], gx["Q6"], gx["W4hat"], gx["W6hat"]])
+print(f"{np.abs(ours - ref[:, 1:5]).max():.1e}")
+PYEOF
+)
+    fi
+    ratio=$($PY -c "print(f'{$lmp_s / max($gx_s, 1e-9):.1f}')")
+    printf "%-9s %-8s %-12s %-12s %-8s %-12s %-12s %-10s\n" "$N" "$th" "$lmp_s" "$gx_s" "$ratio" "$lmp_mib" "$gx_mib" "$diff"
+  done
+done

@@ -1,0 +1,316 @@
+#include "gx/cmp/compare_run.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+
+#include "gx/errors.hpp"
+
+namespace gx::cmp {
+namespace {
+
+bool dimensionless(const std::string& unit) { return unit == "1" || unit == "d" || unit.empty(); }
+
+std::vector<Point2> points(const SideFrame& f, const IndexList* idx) {
+  std::vector<Point2> out;
+  if (idx) {
+    out.reserve(idx->size());
+    for (auto i : *idx) out.push_back({f.w4[i], f.q6[i]});
+  } else {
+    out.reserve(f.size());
+    for (std::size_t i = 0; i < f.size(); ++i) out.push_back({f.w4[i], f.q6[i]});
+  }
+  return out;
+}
+
+std::vector<double> pick(const std::vector<double>& v, const IndexList& idx) {
+  std::vector<double> out(idx.size());
+  for (std::size_t k = 0; k < idx.size(); ++k) out[k] = v[idx[k]];
+  return out;
+}
+
+IndexList all_of(std::size_t n) {
+  IndexList v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = i;
+  return v;
+}
+
+// Vibration frequency from the run parameters: any key named "...frequency" (Hz).
+double frequency_from(const std::map<std::string, std::string>& params) {
+  for (const auto& [k, v] : params) {
+    const std::string key = k.substr(k.rfind('.') == std::string::npos ? 0 : k.rfind('.') + 1);
+    if (key == "frequency" || key == "frequency_hz" || key == "freq") {
+      char* end = nullptr;
+      const double f = std::strtod(v.c_str(), &end);
+      if (end != v.c_str() && std::isfinite(f) && f > 0.0) return f;
+    }
+  }
+  return 0.0;
+}
+
+RegionF6 region_f6(const SideFrame& f) { return {f.F6, f.F6_cw, f.F6_bw, f.F6_core}; }
+
+double region_value(const SideFrame& f, MatchRegion r) {
+  switch (r) {
+    case MatchRegion::cw: return f.F6_cw;
+    case MatchRegion::bw: return f.F6_bw;
+    case MatchRegion::core: return f.F6_core;
+    default: return f.F6;
+  }
+}
+
+std::string fmt(const char* f, double a, double b = 0, double c = 0) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, f, a, b, c);
+  return buf;
+}
+
+}  // namespace
+
+MatchRegion parse_match_region(const std::string& text) {
+  if (text == "none") return MatchRegion::none;
+  if (text == "cw") return MatchRegion::cw;
+  if (text == "bw") return MatchRegion::bw;
+  if (text == "core") return MatchRegion::core;
+  throw UsageError("--match-region must be none, cw, bw or core (got '" + text + "')");
+}
+
+const char* match_region_name(MatchRegion r) {
+  switch (r) {
+    case MatchRegion::none: return "none";
+    case MatchRegion::cw: return "cw";
+    case MatchRegion::bw: return "bw";
+    case MatchRegion::core: return "core";
+  }
+  return "?";
+}
+
+const char* class_bin_name(int bin) {
+  static const char* names[kNumClassBins] = {"HCP", "FCC", "surface hexagon", "BCC", "other"};
+  return bin >= 0 && bin < kNumClassBins ? names[bin] : "?";
+}
+
+ClassFractions class_fractions(const std::vector<int32_t>& cls) {
+  ClassFractions f{};
+  if (cls.empty()) return f;
+  for (int32_t c : cls) {
+    int bin = 4;
+    if (c == gx::ana::kClassHCP) bin = 0;
+    else if (c == gx::ana::kClassFCC) bin = 1;
+    else if (c == gx::ana::kClassSurfaceHexagon) bin = 2;
+    else if (c == gx::ana::kClassBCC) bin = 3;
+    f[bin] += 1.0;
+  }
+  for (auto& v : f) v /= static_cast<double>(cls.size());
+  return f;
+}
+
+DistanceSet CompareRun::distances(const SideFrame& exp, const SideFrame& sim, const CompareOptions& options,
+                                  const EnergyOptions& energy) {
+  DistanceSet d;
+  d.w1_s6 = wasserstein1(exp.s6, sim.s6);
+  const KsResult ks = ks_test(exp.s6, sim.s6);
+  d.ks_s6 = ks.statistic;
+  d.ks_p = ks.p_value;
+  d.js_q6w4 = js_divergence(q6w4_density(exp.w4, exp.q6, {}, options.grid).v,
+                            q6w4_density(sim.w4, sim.q6, {}, options.grid).v);
+  d.energy_q6w4 = energy_distance(points(exp, nullptr), points(sim, nullptr), energy);
+  return d;
+}
+
+void CompareRun::compute(const SideLoader& exp, const SideLoader& sim) {
+  CompareResult r;
+  r.options = options_;
+  r.exp_info = exp.info();
+  r.sim_info = sim.info();
+  if (exp.frames().empty()) throw InputError(exp.info().path, "empty experiment (no frames)");
+  if (sim.frames().empty()) throw InputError(sim.info().path, "empty trajectory (no frames)");
+  if (exp.frames().size() > 1)
+    r.warnings.push_back("the experiment file holds " + std::to_string(exp.frames().size()) +
+                         " frames; the first is used");
+
+  // Units and diameters.
+  const std::string ue = r.exp_info.length_unit, us = r.sim_info.length_unit;
+  r.d_exp = r.exp_info.mean_diameter;
+  r.d_sim = r.sim_info.mean_diameter;
+  if (dimensionless(ue) != dimensionless(us) && !options_.units_d)
+    throw InputError(sim.info().path, "mismatched units: the experiment is in '" + ue + "', the simulation in '" + us +
+                                          "' (pass --units-d to compare both in units of their particle diameter)");
+  if (r.d_exp > 0 && r.d_sim > 0) {
+    const double ratio = std::max(r.d_exp, r.d_sim) / std::min(r.d_exp, r.d_sim);
+    if (ratio > options_.diameter_ratio_max && !options_.units_d)
+      throw InputError(sim.info().path,
+                       fmt("mismatched units: particle diameters differ by a factor %.4g (experiment d = %.6g, "
+                           "simulation d = %.6g); check the length units or pass --units-d",
+                           ratio, r.d_exp, r.d_sim));
+    if (ratio - 1.0 > options_.diameter_tolerance)
+      r.warnings.push_back(fmt("particle diameters differ (experiment d = %.6g, simulation d = %.6g, ratio %.4f): "
+                               "continuing in units of d",
+                               r.d_exp, r.d_sim, ratio));
+  }
+
+  const SideFrame& E = exp.frames().front();
+  r.f6_exp = region_f6(E);
+  r.n_exp = E.size();
+  r.classes_exp = class_fractions(E.cls);
+
+  // F6(t) series.
+  const auto& frames = sim.frames();
+  const std::size_t T = frames.size();
+  bool same_time = true, same_step = true;
+  for (const SideFrame& f : frames) {
+    same_time = same_time && f.time == frames.front().time;
+    same_step = same_step && f.step == frames.front().step;
+  }
+  const bool use_dt = options_.timestep > 0.0;
+  const bool use_step = !use_dt && same_time && !same_step && T > 1;
+  if (use_dt) r.time_axis = "step * timestep";
+  if (use_step) {
+    r.time_axis = "step";
+    r.warnings.push_back("the simulation's frames carry no times (all equal) but different steps: the step number is "
+                         "used as the time axis (pass --timestep DT for seconds)");
+  }
+  for (const SideFrame& f : frames) {
+    r.time.push_back(use_dt ? static_cast<double>(f.step) * options_.timestep
+                            : (use_step ? static_cast<double>(f.step) : f.time));
+    r.F6.push_back(f.F6);
+    r.F6_cw.push_back(f.F6_cw);
+    r.F6_bw.push_back(f.F6_bw);
+    r.F6_core.push_back(f.F6_core);
+  }
+  MatchOptions mo = options_.match;
+  if (!(mo.frequency > 0.0)) mo.frequency = frequency_from(sim.info().parameters);
+  if (use_step) mo.frequency = 0.0;  // steps are not seconds: no period count
+  r.frequency = mo.frequency;
+  F6Matcher matcher(mo);
+  matcher.compute(r.time, r.F6, E.F6);
+  r.match = matcher.result();
+  if (r.match.outside) {
+    if (!options_.allow_outside) matcher.require_inside("F6");
+    r.warnings.push_back(fmt("F6_exp = %.6f is OUTSIDE the trajectory's F6 range [%.6f, %.6f]: there is no matched "
+                             "state; comparing with the closest frame instead",
+                             E.F6, r.match.f6_min, r.match.f6_max) +
+                         " (" + std::to_string(r.match.closest_frame) + ")");
+  }
+
+  // Optional region match (reported beside the global one; distributions use the global match).
+  if (options_.match_region != MatchRegion::none) {
+    RegionMatch rm;
+    rm.region = options_.match_region;
+    rm.target = region_value(E, rm.region);
+    const std::string what = std::string("F6_") + match_region_name(rm.region);
+    std::vector<double> series(T);
+    for (std::size_t k = 0; k < T; ++k) series[k] = region_value(frames[k], rm.region);
+    bool finite = std::isfinite(rm.target);
+    for (double v : series) finite = finite && std::isfinite(v);
+    if (!finite)
+      throw InputError(std::isfinite(rm.target) ? sim.info().path : exp.info().path,
+                       "region " + std::string(match_region_name(rm.region)) + " is empty in some frame; cannot match by " + what);
+    F6Matcher rmatch(mo);
+    rmatch.compute(r.time, series, rm.target);
+    rm.match = rmatch.result();
+    if (rm.match.outside) {
+      if (!options_.allow_outside) rmatch.require_inside(what);
+      r.warnings.push_back(what + " of the experiment is outside the trajectory's range; closest frame " +
+                           std::to_string(rm.match.closest_frame));
+    }
+    r.region_match = rm;
+  }
+
+  // Distance against time, every frame (subsampled energy distance, fixed seed).
+  r.per_frame.assign(T, DistanceSet{});
+  const std::vector<double> dens_exp = q6w4_density(E.w4, E.q6, {}, options_.grid).v;
+  const std::vector<Point2> pts_exp = points(E, nullptr);
+#pragma omp parallel for schedule(dynamic)
+  for (long k = 0; k < static_cast<long>(T); ++k) {
+    const SideFrame& S = frames[k];
+    DistanceSet d;
+    d.w1_s6 = wasserstein1(E.s6, S.s6);
+    const KsResult ks = ks_test(E.s6, S.s6);
+    d.ks_s6 = ks.statistic;
+    d.ks_p = ks.p_value;
+    d.js_q6w4 = js_divergence(dens_exp, q6w4_density(S.w4, S.q6, {}, options_.grid).v);
+    d.energy_q6w4 = energy_distance(pts_exp, points(S, nullptr), options_.energy_per_frame);
+    r.per_frame[k] = d;
+  }
+
+  // Matched states.
+  std::vector<Crossing> chosen;
+  if (r.match.outside) {
+    Crossing c;
+    c.frame_before = c.frame_after = c.nearest_frame = r.match.closest_frame;
+    c.time = r.time[c.nearest_frame];
+    c.periods = mo.frequency > 0 ? c.time * mo.frequency : std::nan("");
+    c.nearest_f6 = r.match.closest_f6;
+    c.f6_offset = c.nearest_f6 - E.F6;
+    chosen.push_back(c);
+  } else {
+    for (auto i : r.match.picked) chosen.push_back(r.match.crossings[i]);
+  }
+
+  const bool spatial = options_.spatial && !exp.packings().empty() && !exp.packings().front().position.empty();
+  if (spatial) {
+    r.phi_exp = packing_fractions(exp.packings().front(), E.source_index);
+    r.radial_exp = radial_density(exp.packings().front());
+  }
+  for (const Crossing& c : chosen) {
+    MatchedState m;
+    m.crossing = c;
+    m.outside = r.match.outside;
+    m.frame = c.nearest_frame;
+    const SideFrame& S = frames[m.frame];
+    m.time = r.time[m.frame];
+    m.F6 = S.F6;
+    m.d = distances(E, S, options_, options_.energy);
+    m.classes_sim = class_fractions(S.cls);
+    m.f6_sim = region_f6(S);
+    const BootstrapOptions& bo = options_.bootstrap;
+    m.w1_s6 = bootstrap_interval(E.size(), S.size(), [&](const IndexList& a, const IndexList& b) {
+      return wasserstein1(pick(E.s6, a), pick(S.s6, b));
+    }, bo);
+    m.ks_s6 = bootstrap_interval(E.size(), S.size(), [&](const IndexList& a, const IndexList& b) {
+      return ks_test(pick(E.s6, a), pick(S.s6, b)).statistic;
+    }, bo);
+    m.js_q6w4 = bootstrap_interval(E.size(), S.size(), [&](const IndexList& a, const IndexList& b) {
+      return js_divergence(q6w4_density(E.w4, E.q6, a, options_.grid).v, q6w4_density(S.w4, S.q6, b, options_.grid).v);
+    }, bo);
+    m.energy_q6w4 = bootstrap_interval(E.size(), S.size(), [&](const IndexList& a, const IndexList& b) {
+      return energy_distance(points(E, &a), points(S, &b), options_.energy_bootstrap);
+    }, bo);
+    const bool sim_spatial = spatial && sim.packings().size() > m.frame && !sim.packings()[m.frame].position.empty();
+    if (sim_spatial) {
+      m.phi_sim = packing_fractions(sim.packings()[m.frame], S.source_index);
+      m.radial_sim = radial_density(sim.packings()[m.frame]);
+      if (r.phi_exp.available && m.phi_sim.available && !r.phi_exp.voronoi.empty() && !m.phi_sim.voronoi.empty()) {
+        m.w1_phi_voronoi = wasserstein1(r.phi_exp.voronoi, m.phi_sim.voronoi);
+        m.ks_phi_voronoi = ks_test(r.phi_exp.voronoi, m.phi_sim.voronoi).statistic;
+      }
+    }
+    r.matched.push_back(std::move(m));
+  }
+
+  // Noise floor: the same distances between two random halves of the experiment.
+  if (E.size() >= 4) {
+    const int ns = options_.noise_splits;
+    const uint64_t seed = options_.bootstrap.seed ^ 0x9e3779b97f4a7c15ULL;
+    r.nf_w1_s6 = split_half_noise_floor(E.size(), [&](const IndexList& a, const IndexList& b) {
+      return wasserstein1(pick(E.s6, a), pick(E.s6, b));
+    }, ns, seed);
+    r.nf_ks_s6 = split_half_noise_floor(E.size(), [&](const IndexList& a, const IndexList& b) {
+      return ks_test(pick(E.s6, a), pick(E.s6, b)).statistic;
+    }, ns, seed);
+    r.nf_js_q6w4 = split_half_noise_floor(E.size(), [&](const IndexList& a, const IndexList& b) {
+      return js_divergence(q6w4_density(E.w4, E.q6, a, options_.grid).v, q6w4_density(E.w4, E.q6, b, options_.grid).v);
+    }, ns, seed);
+    r.nf_energy_q6w4 = split_half_noise_floor(E.size(), [&](const IndexList& a, const IndexList& b) {
+      return energy_distance(points(E, &a), points(E, &b), options_.energy_bootstrap);
+    }, ns, seed);
+  } else {
+    r.warnings.push_back("fewer than 4 included experiment particles: no noise floor");
+  }
+  result_ = std::move(r);
+}
+
+}  // namespace gx::cmp

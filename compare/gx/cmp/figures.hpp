@@ -1,0 +1,55 @@
+// The matched figure pairs: for each figure a data file (.dat, columns named in its header), a
+// gnuplot script (.gp) that a user can restyle and re-run (`gnuplot NAME.gp` in the output folder),
+// and the rendered NAME.png and NAME.pdf (pngcairo/pdfcairo; plain `png` when cairo is missing,
+// no PDF when pdfcairo is missing). Within a pair both panels share axes, bins and colour range.
+//
+// Figures (seed paper Figs. 8-10): 1 F6(t) with F6_exp and the matched state, F6(t) per region;
+// 2 S6 histograms (overlaid and side by side); 3 (W-hat4, Q6) densities with FCC/HCP reference
+// lines dashed and the class windows outlined; 4 coarse-grained S6 central slices (xz, yz, xy);
+// 5 side views coloured by structure class; 6 Voronoi packing fraction histograms and radial
+// density profiles; 7 distances against time with the noise floors.
+// Palettes: `default` perceptually uniform (viridis, defined explicitly) with red/blue/green/yellow
+// classes; `paper` the seed paper's look (rainbow map); `cb` viridis with the Okabe-Ito class
+// colours (colour-blind safe).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "gx/cmp/compare_run.hpp"
+
+namespace gx::cmp {
+
+enum class Palette { standard, paper, colour_blind };
+Palette parse_palette(const std::string& text);  // default|paper|cb; UsageError otherwise
+const char* palette_name(Palette p);
+
+struct FigureOptions {
+  Palette palette = Palette::standard;
+  bool render = true;               // false: write .dat and .gp only
+  std::string gnuplot = "gnuplot";  // executable
+};
+
+struct FigureRecord {
+  std::string name;                // file stem, e.g. "fig2_s6_hist"
+  std::string title;               // one line
+  std::vector<std::string> files;  // data and script files written (relative to the folder)
+  std::string png, pdf;            // rendered files (empty when not rendered)
+  std::string note;                // why something is missing
+};
+
+// Writes every figure of `result` into `dir` (which exists). Never throws for a rendering failure:
+// it is recorded in the note and as a warning.
+class FigureWriter {
+ public:
+  explicit FigureWriter(FigureOptions options = {}) : options_(std::move(options)) {}
+  void write(const CompareResult& result, const SideLoader& exp, const SideLoader& sim, const std::string& dir);
+  const std::vector<FigureRecord>& figures() const { return figures_; }
+  const std::vector<std::string>& warnings() const { return warnings_; }
+
+ private:
+  FigureOptions options_;
+  std::vector<FigureRecord> figures_;
+  std::vector<std::string> warnings_;
+};
+
+}  // namespace gx::cmp

@@ -1,0 +1,493 @@
+#include "gx/cmp/report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "gx/errors.hpp"
+#include "gx/version.hpp"
+
+namespace gx::cmp {
+namespace {
+
+using nlohmann::json;
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::string f(const char* fmt, double v) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+json interval_json(const Interval& iv) {
+  return {{"value", num(iv.value)}, {"ci_lo", num(iv.lo)}, {"ci_hi", num(iv.hi)}, {"se", num(iv.se)},
+          {"replicates", iv.replicates}};
+}
+
+json noise_json(const NoiseFloor& nf) {
+  return {{"mean", num(nf.mean)}, {"sd", num(nf.sd)}, {"splits", nf.splits}, {"half_size", nf.half_size}};
+}
+
+json provenance_json(const Provenance& p) {
+  return {{"tool", p.tool}, {"version", p.version}, {"command_line", p.command_line},
+          {"input_path", p.input_path}, {"input_sha256", p.input_sha256}, {"created", p.created}};
+}
+
+json side_json(const SideInfo& s) {
+  return {{"path", s.path}, {"format", s.format}, {"sha256", s.sha256}, {"frames", s.n_frames},
+          {"particles", s.n_particles}, {"included_first_frame", s.n_included_first},
+          {"mean_diameter", num(s.mean_diameter)}, {"length_unit", s.length_unit}, {"container", s.container},
+          {"metrics", s.metrics_reused ? "stored (reused from the file)" : "computed (gx::ana::OrderAnalysis)"},
+          {"provenance", provenance_json(s.provenance)}, {"parameters", s.parameters}};
+}
+
+json classes_json(const ClassFractions& c) {
+  json j = json::object();
+  for (int b = 0; b < kNumClassBins; ++b) j[class_bin_name(b)] = num(c[b]);
+  return j;
+}
+
+json crossing_json(const Crossing& c) {
+  return {{"time", num(c.time)}, {"periods", num(c.periods)}, {"frame_before", c.frame_before},
+          {"frame_after", c.frame_after}, {"fraction", num(c.fraction)}, {"nearest_frame", c.nearest_frame},
+          {"nearest_F6", num(c.nearest_f6)}, {"F6_offset", num(c.f6_offset)}, {"rising", c.rising}};
+}
+
+json match_json(const MatchResult& m, Pick pick) {
+  json cr = json::array();
+  for (const auto& c : m.crossings) cr.push_back(crossing_json(c));
+  return {{"target", num(m.target)}, {"pick", pick_name(pick)}, {"outside", m.outside},
+          {"F6_min", num(m.f6_min)}, {"F6_max", num(m.f6_max)}, {"closest_frame", m.closest_frame},
+          {"closest_F6", num(m.closest_f6)}, {"crossings", cr}, {"picked", m.picked}};
+}
+
+double mean_of(const std::vector<double>& v) {
+  if (v.empty()) return std::nan("");
+  double s = 0;
+  for (double x : v) s += x;
+  return s / v.size();
+}
+
+std::string ci(const Interval& iv, const char* fmt) {
+  if (!std::isfinite(iv.lo)) return f(fmt, iv.value);
+  return f(fmt, iv.value) + " [" + f(fmt, iv.lo) + ", " + f(fmt, iv.hi) + "]";
+}
+
+std::string html_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '&': o += "&amp;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  if (!out) throw Error("cannot write " + path);
+}
+
+// Tables shared by the markdown and HTML reports (markdown syntax; the HTML converts it).
+struct Table {
+  std::vector<std::string> head;
+  std::vector<std::vector<std::string>> rows;
+};
+
+Table distance_table(const CompareResult& r, const MatchedState& m) {
+  Table t{{"distance", "value [95 % CI]", "noise floor (split halves)", "note"}, {}};
+  auto nf = [](const NoiseFloor& n) { return f("%.4g", n.mean) + " ± " + f("%.2g", n.sd); };
+  t.rows.push_back({"W1(S6)", ci(m.w1_s6, "%.4g"), nf(r.nf_w1_s6), "1-Wasserstein, units of S6"});
+  t.rows.push_back({"KS(S6)", ci(m.ks_s6, "%.4g"), nf(r.nf_ks_s6), "p = " + f("%.3g", m.d.ks_p)});
+  t.rows.push_back({"JS(W4, Q6)", ci(m.js_q6w4, "%.4g"), nf(r.nf_js_q6w4), "base 2, smoothed densities, fixed grid"});
+  t.rows.push_back({"energy(W4, Q6)", ci(m.energy_q6w4, "%.4g"), nf(r.nf_energy_q6w4), "V-statistic"});
+  if (std::isfinite(m.w1_phi_voronoi))
+    t.rows.push_back({"W1(phi_Voronoi)", f("%.4g", m.w1_phi_voronoi), "", "KS " + f("%.4g", m.ks_phi_voronoi)});
+  return t;
+}
+
+Table class_table(const CompareResult& r, const MatchedState& m) {
+  Table t{{"class", "experiment", "simulation", "sim − exp"}, {}};
+  for (int b = 0; b < kNumClassBins; ++b)
+    t.rows.push_back({class_bin_name(b), f("%.4f", r.classes_exp[b]), f("%.4f", m.classes_sim[b]),
+                      f("%+.4f", m.classes_sim[b] - r.classes_exp[b])});
+  return t;
+}
+
+Table region_table(const CompareResult& r, const MatchedState& m) {
+  Table t{{"F6", "experiment", "simulation", "sim − exp"}, {}};
+  const double e[4] = {r.f6_exp.F6, r.f6_exp.cw, r.f6_exp.bw, r.f6_exp.core};
+  const double s[4] = {m.f6_sim.F6, m.f6_sim.cw, m.f6_sim.bw, m.f6_sim.core};
+  const char* names[4] = {"all", "CW", "BW", "core"};
+  for (int i = 0; i < 4; ++i) t.rows.push_back({names[i], f("%.4f", e[i]), f("%.4f", s[i]), f("%+.4f", s[i] - e[i])});
+  t.rows.push_back({"global packing fraction", f("%.4f", r.phi_exp.available ? r.phi_exp.global : std::nan("")),
+                    f("%.4f", m.phi_sim.available ? m.phi_sim.global : std::nan("")),
+                    f("%+.4f", (r.phi_exp.available && m.phi_sim.available) ? m.phi_sim.global - r.phi_exp.global : std::nan(""))});
+  t.rows.push_back({"mean Voronoi packing fraction", f("%.4f", mean_of(r.phi_exp.voronoi)), f("%.4f", mean_of(m.phi_sim.voronoi)),
+                    f("%+.4f", mean_of(m.phi_sim.voronoi) - mean_of(r.phi_exp.voronoi))});
+  return t;
+}
+
+std::string md_table(const Table& t) {
+  std::ostringstream o;
+  o << "|";
+  for (auto& h : t.head) o << ' ' << h << " |";
+  o << "\n|";
+  for (std::size_t i = 0; i < t.head.size(); ++i) o << "---|";
+  o << "\n";
+  for (auto& row : t.rows) {
+    o << "|";
+    for (auto& c : row) o << ' ' << c << " |";
+    o << "\n";
+  }
+  return o.str();
+}
+
+std::string html_table(const Table& t) {
+  std::ostringstream o;
+  o << "<table><tr>";
+  for (auto& h : t.head) o << "<th>" << html_escape(h) << "</th>";
+  o << "</tr>\n";
+  for (auto& row : t.rows) {
+    o << "<tr>";
+    for (auto& c : row) o << "<td>" << html_escape(c) << "</td>";
+    o << "</tr>\n";
+  }
+  o << "</table>\n";
+  return o.str();
+}
+
+std::string match_sentence(const CompareResult& r, const MatchedState& m) {
+  std::ostringstream o;
+  char buf[512];
+  if (m.outside) {
+    std::snprintf(buf, sizeof buf,
+                  "**No matched state:** F6_exp = %.4f lies outside the trajectory's range [%.4f, %.4f]. The closest "
+                  "frame, %zu (t = %.4g s, F6 = %.4f), is compared instead.",
+                  r.f6_exp.F6, r.match.f6_min, r.match.f6_max, m.frame, m.time, m.F6);
+  } else {
+    std::snprintf(buf, sizeof buf,
+                  "F6_sim(t) = F6_exp = %.4f at t = %.6g s%s (between frames %zu and %zu, fraction %.3f, %s). Nearest "
+                  "stored frame: %zu (t = %.6g s, F6 = %.4f, %+.4f from F6_exp).",
+                  r.f6_exp.F6, m.crossing.time,
+                  std::isfinite(m.crossing.periods) ? (" = " + f("%.1f", m.crossing.periods) + " vibration periods").c_str() : "",
+                  m.crossing.frame_before, m.crossing.frame_after, m.crossing.fraction,
+                  m.crossing.rising ? "rising" : "falling", m.frame, m.time, m.F6, m.crossing.f6_offset);
+  }
+  o << buf;
+  return o.str();
+}
+
+}  // namespace
+
+std::string base64_encode(const std::string& in) {
+  static const char* tbl = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < in.size(); i += 3) {
+    const unsigned v = (static_cast<unsigned char>(in[i]) << 16) | (static_cast<unsigned char>(in[i + 1]) << 8) |
+                       static_cast<unsigned char>(in[i + 2]);
+    out += tbl[(v >> 18) & 63];
+    out += tbl[(v >> 12) & 63];
+    out += tbl[(v >> 6) & 63];
+    out += tbl[v & 63];
+  }
+  if (i + 1 == in.size()) {
+    const unsigned v = static_cast<unsigned char>(in[i]) << 16;
+    out += tbl[(v >> 18) & 63];
+    out += tbl[(v >> 12) & 63];
+    out += "==";
+  } else if (i + 2 == in.size()) {
+    const unsigned v = (static_cast<unsigned char>(in[i]) << 16) | (static_cast<unsigned char>(in[i + 1]) << 8);
+    out += tbl[(v >> 18) & 63];
+    out += tbl[(v >> 12) & 63];
+    out += tbl[(v >> 6) & 63];
+    out += '=';
+  }
+  return out;
+}
+
+nlohmann::json report_json(const CompareResult& r, const std::vector<FigureRecord>& figures, const ReportContext& ctx) {
+  json j;
+  j["schema_version"] = kReportSchemaVersion;
+  j["tool"] = "compare";
+  j["granxtal_version"] = gx::version();
+  j["command_line"] = ctx.command_line;
+  j["created"] = ctx.created;
+  j["inputs"] = {{"experiment", side_json(r.exp_info)}, {"simulation", side_json(r.sim_info)}};
+  const CompareOptions& o = r.options;
+  j["options"] = {{"pick", pick_name(o.match.pick)}, {"match_region", match_region_name(o.match_region)},
+                  {"allow_outside", o.allow_outside}, {"units_d", o.units_d},
+                  {"bootstrap_replicates", o.bootstrap.replicates}, {"bootstrap_level", o.bootstrap.level},
+                  {"seed", o.bootstrap.seed}, {"noise_splits", o.noise_splits},
+                  {"energy_max_pairs", o.energy.max_pairs}, {"energy_per_frame_max_pairs", o.energy_per_frame.max_pairs},
+                  {"energy_bootstrap_max_pairs", o.energy_bootstrap.max_pairs},
+                  {"density_grid", {{"w4", {o.grid.w4_lo, o.grid.w4_hi, o.grid.nx}}, {"q6", {o.grid.q6_lo, o.grid.q6_hi, o.grid.ny}},
+                                    {"bandwidth", {o.grid.h_w4, o.grid.h_q6}}}},
+                  {"s6_bins", o.s6_bins}, {"palette", palette_name(ctx.palette)}};
+  j["units"] = {{"experiment_diameter", num(r.d_exp)}, {"simulation_diameter", num(r.d_sim)},
+                {"lengths_in_figures", "units of each side's mean diameter d"}};
+  j["warnings"] = ctx.warnings;
+  j["experiment"] = {{"F6", num(r.f6_exp.F6)}, {"F6_cw", num(r.f6_exp.cw)}, {"F6_bw", num(r.f6_exp.bw)},
+                     {"F6_core", num(r.f6_exp.core)}, {"n_included", r.n_exp}, {"classes", classes_json(r.classes_exp)},
+                     {"packing_fraction_global", r.phi_exp.available ? num(r.phi_exp.global) : json(nullptr)},
+                     {"voronoi", {{"n", r.phi_exp.voronoi.size()}, {"mean", num(mean_of(r.phi_exp.voronoi))},
+                                  {"cells_dropped", r.phi_exp.n_cells_dropped}, {"note", r.phi_exp.note}}},
+                     {"radial_profile", {{"coordinate", r.radial_exp.coordinate}, {"x", r.radial_exp.r},
+                                         {"solid_fraction", r.radial_exp.density}, {"note", r.radial_exp.note}}}};
+  j["frequency_hz"] = r.frequency > 0 ? json(r.frequency) : json(nullptr);
+  j["time_axis"] = r.time_axis;
+  j["match"] = match_json(r.match, o.match.pick);
+  if (r.region_match.region != MatchRegion::none)
+    j["region_match"] = {{"region", match_region_name(r.region_match.region)}, {"target", num(r.region_match.target)},
+                         {"match", match_json(r.region_match.match, o.match.pick)}};
+  else
+    j["region_match"] = nullptr;
+  json ms = json::array();
+  for (const auto& m : r.matched) {
+    json cd = json::object();
+    for (int b = 0; b < kNumClassBins; ++b) cd[class_bin_name(b)] = num(m.classes_sim[b] - r.classes_exp[b]);
+    ms.push_back({{"frame", m.frame}, {"time", num(m.time)}, {"F6", num(m.F6)}, {"outside", m.outside},
+                  {"crossing", crossing_json(m.crossing)},
+                  {"distances", {{"w1_s6", interval_json(m.w1_s6)},
+                                 {"ks_s6", interval_json(m.ks_s6)},
+                                 {"ks_s6_p_value", num(m.d.ks_p)},
+                                 {"js_q6w4", interval_json(m.js_q6w4)},
+                                 {"energy_q6w4", interval_json(m.energy_q6w4)},
+                                 {"w1_phi_voronoi", num(m.w1_phi_voronoi)},
+                                 {"ks_phi_voronoi", num(m.ks_phi_voronoi)}}},
+                  {"classes", classes_json(m.classes_sim)}, {"class_differences", cd},
+                  {"F6_regions", {{"F6", num(m.f6_sim.F6)}, {"F6_cw", num(m.f6_sim.cw)}, {"F6_bw", num(m.f6_sim.bw)},
+                                  {"F6_core", num(m.f6_sim.core)}}},
+                  {"packing_fraction_global", m.phi_sim.available ? num(m.phi_sim.global) : json(nullptr)},
+                  {"voronoi", {{"n", m.phi_sim.voronoi.size()}, {"mean", num(mean_of(m.phi_sim.voronoi))},
+                               {"cells_dropped", m.phi_sim.n_cells_dropped}, {"note", m.phi_sim.note}}},
+                  {"radial_profile", {{"coordinate", m.radial_sim.coordinate}, {"x", m.radial_sim.r},
+                                      {"solid_fraction", m.radial_sim.density}, {"note", m.radial_sim.note}}}});
+  }
+  j["matched"] = ms;
+  j["noise_floor"] = {{"w1_s6", noise_json(r.nf_w1_s6)}, {"ks_s6", noise_json(r.nf_ks_s6)},
+                      {"js_q6w4", noise_json(r.nf_js_q6w4)}, {"energy_q6w4", noise_json(r.nf_energy_q6w4)}};
+  json pf;
+  auto col = [&](auto get) {
+    json a = json::array();
+    for (const auto& d : r.per_frame) a.push_back(num(get(d)));
+    return a;
+  };
+  auto vec = [&](const std::vector<double>& v) {
+    json a = json::array();
+    for (double x : v) a.push_back(num(x));
+    return a;
+  };
+  pf["time"] = vec(r.time);
+  pf["F6"] = vec(r.F6);
+  pf["F6_cw"] = vec(r.F6_cw);
+  pf["F6_bw"] = vec(r.F6_bw);
+  pf["F6_core"] = vec(r.F6_core);
+  pf["w1_s6"] = col([](const DistanceSet& d) { return d.w1_s6; });
+  pf["ks_s6"] = col([](const DistanceSet& d) { return d.ks_s6; });
+  pf["ks_s6_p_value"] = col([](const DistanceSet& d) { return d.ks_p; });
+  pf["js_q6w4"] = col([](const DistanceSet& d) { return d.js_q6w4; });
+  pf["energy_q6w4"] = col([](const DistanceSet& d) { return d.energy_q6w4; });
+  pf["energy_note"] = "per-frame energy distance: subsampled V-statistic (fixed seed), see options.energy_per_frame_max_pairs";
+  j["per_frame"] = pf;
+  json fig = json::array();
+  for (const auto& fr : figures)
+    fig.push_back({{"name", fr.name}, {"title", fr.title}, {"png", fr.png}, {"pdf", fr.pdf}, {"files", fr.files}, {"note", fr.note}});
+  j["figures"] = fig;
+  return j;
+}
+
+std::string report_markdown(const CompareResult& r, const std::vector<FigureRecord>& figures, const ReportContext& ctx) {
+  std::ostringstream o;
+  o << "# granxtal compare: experiment vs simulation at equal F6\n\n";
+  o << "Generated " << ctx.created << " by granxtal " << gx::version() << ".\n\n`" << ctx.command_line << "`\n\n";
+  o << "## Inputs\n\n";
+  Table in{{"", "experiment", "simulation"}, {}};
+  const SideInfo& e = r.exp_info;
+  const SideInfo& s = r.sim_info;
+  in.rows.push_back({"file", e.path, s.path});
+  in.rows.push_back({"format", e.format, s.format});
+  in.rows.push_back({"SHA-256", e.sha256, s.sha256});
+  in.rows.push_back({"frames", std::to_string(e.n_frames), std::to_string(s.n_frames)});
+  in.rows.push_back({"particles (included)", std::to_string(e.n_particles) + " (" + std::to_string(e.n_included_first) + ")",
+                     std::to_string(s.n_particles) + " (" + std::to_string(s.n_included_first) + ")"});
+  in.rows.push_back({"mean diameter d", f("%.6g", r.d_exp), f("%.6g", r.d_sim)});
+  in.rows.push_back({"length unit (source)", e.length_unit, s.length_unit});
+  in.rows.push_back({"container", e.container, s.container});
+  in.rows.push_back({"metrics", e.metrics_reused ? "stored" : "computed", s.metrics_reused ? "stored" : "computed"});
+  in.rows.push_back({"written by", e.provenance.tool + " " + e.provenance.version, s.provenance.tool + " " + s.provenance.version});
+  o << md_table(in) << "\n";
+  if (!ctx.warnings.empty()) {
+    o << "## Warnings\n\n";
+    for (auto& w : ctx.warnings) o << "- " << w << "\n";
+    o << "\n";
+  }
+  o << "## Match\n\n";
+  o << "Pick rule: `" << pick_name(r.options.match.pick) << "`; " << r.match.crossings.size()
+    << " crossing(s) of F6_exp = " << f("%.4f", r.f6_exp.F6) << " by F6_sim(t) (range " << f("%.4f", r.match.f6_min)
+    << " to " << f("%.4f", r.match.f6_max) << ").";
+  if (r.frequency > 0) o << " Vibration frequency " << f("%.6g", r.frequency) << " Hz.";
+  o << "\n\n";
+  if (!r.match.crossings.empty()) {
+    Table ct{{"#", "time (s)", "periods", "frames", "nearest frame", "F6 there", "offset", "picked"}, {}};
+    for (std::size_t i = 0; i < r.match.crossings.size(); ++i) {
+      const Crossing& c = r.match.crossings[i];
+      const bool p = std::find(r.match.picked.begin(), r.match.picked.end(), i) != r.match.picked.end();
+      ct.rows.push_back({std::to_string(i), f("%.6g", c.time), f("%.1f", c.periods),
+                         std::to_string(c.frame_before) + "–" + std::to_string(c.frame_after), std::to_string(c.nearest_frame),
+                         f("%.4f", c.nearest_f6), f("%+.4f", c.f6_offset), p ? "yes" : ""});
+    }
+    o << md_table(ct) << "\n";
+  }
+  if (r.region_match.region != MatchRegion::none) {
+    const auto& rm = r.region_match;
+    o << "Region match (" << match_region_name(rm.region) << "): F6_" << match_region_name(rm.region) << "_exp = "
+      << f("%.4f", rm.target) << "; ";
+    if (rm.match.outside)
+      o << "outside the trajectory's range (closest frame " << rm.match.closest_frame << ").\n\n";
+    else {
+      o << rm.match.crossings.size() << " crossing(s); first at t = " << f("%.6g", rm.match.crossings.front().time)
+        << " s (nearest frame " << rm.match.crossings.front().nearest_frame << ").\n\n";
+    }
+  }
+  for (std::size_t mi = 0; mi < r.matched.size(); ++mi) {
+    const MatchedState& m = r.matched[mi];
+    o << "## Matched state" << (r.matched.size() > 1 ? " " + std::to_string(mi) : "") << "\n\n";
+    o << match_sentence(r, m) << "\n\n";
+    o << "### Distances (matched frame vs experiment)\n\n" << md_table(distance_table(r, m)) << "\n";
+    o << "Intervals: percentile bootstrap over particles, B = " << r.options.bootstrap.replicates << ", level "
+      << f("%.2f", r.options.bootstrap.level) << ". Noise floor: the same distance between two random halves of the "
+      << "experiment (" << r.nf_w1_s6.splits << " splits of " << r.nf_w1_s6.half_size
+      << " particles; halves are smaller than the full sample, so the floor is slightly above the full-size one). "
+      << "Near zero a distance's percentile interval is shifted up (resamples repeat particles, which adds spread) and "
+      << "need not contain the estimate: judge a small distance against the noise floor.\n\n";
+    o << "### Structure classes\n\n" << md_table(class_table(r, m)) << "\n";
+    o << "### F6 per region and packing fractions\n\n" << md_table(region_table(r, m)) << "\n";
+  }
+  o << "## Figures\n\nEvery figure has its data (`.dat`) and gnuplot script (`.gp`) beside it; edit the script and "
+       "run `gnuplot NAME.gp` in this folder to restyle.\n\n";
+  for (const auto& fr : figures) {
+    o << "### " << fr.name << "\n\n" << fr.title << "\n\n";
+    if (!fr.png.empty()) o << "![" << fr.name << "](" << fr.png << ")\n\n";
+    if (!fr.pdf.empty()) o << "PDF: [" << fr.pdf << "](" << fr.pdf << ")  \n";
+    o << "Files: ";
+    for (std::size_t i = 0; i < fr.files.size(); ++i) o << (i ? ", " : "") << "`" << fr.files[i] << "`";
+    o << "\n\n";
+    if (!fr.note.empty()) o << "*Note:* " << fr.note << "\n\n";
+  }
+  o << "## Per-frame distances\n\nThe distance of every frame to the experiment is in `report.json` (`per_frame`) and "
+       "`fig7_distance_time.dat`.\n";
+  return o.str();
+}
+
+std::string report_html(const CompareResult& r, const std::vector<FigureRecord>& figures, const ReportContext& ctx,
+                        const std::string& dir) {
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>granxtal compare</title>\n<style>"
+       "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
+       "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:left}"
+       "th{background:#eee}img{max-width:100%;border:1px solid #ddd}.warn{color:#a40}code{background:#f4f4f4}"
+       "</style></head><body>\n";
+  o << "<h1>granxtal compare: experiment vs simulation at equal F6</h1>\n<p>Generated " << html_escape(ctx.created)
+    << " by granxtal " << gx::version() << ".<br><code>" << html_escape(ctx.command_line) << "</code></p>\n";
+  Table in{{"", "experiment", "simulation"}, {}};
+  in.rows.push_back({"file", r.exp_info.path, r.sim_info.path});
+  in.rows.push_back({"SHA-256", r.exp_info.sha256, r.sim_info.sha256});
+  in.rows.push_back({"frames", std::to_string(r.exp_info.n_frames), std::to_string(r.sim_info.n_frames)});
+  in.rows.push_back({"particles", std::to_string(r.exp_info.n_particles), std::to_string(r.sim_info.n_particles)});
+  in.rows.push_back({"mean diameter d", f("%.6g", r.d_exp), f("%.6g", r.d_sim)});
+  in.rows.push_back({"container", r.exp_info.container, r.sim_info.container});
+  in.rows.push_back({"metrics", r.exp_info.metrics_reused ? "stored" : "computed", r.sim_info.metrics_reused ? "stored" : "computed"});
+  o << "<h2>Inputs</h2>\n" << html_table(in);
+  if (!ctx.warnings.empty()) {
+    o << "<h2>Warnings</h2><ul>";
+    for (auto& w : ctx.warnings) o << "<li class=\"warn\">" << html_escape(w) << "</li>";
+    o << "</ul>\n";
+  }
+  for (std::size_t mi = 0; mi < r.matched.size(); ++mi) {
+    const MatchedState& m = r.matched[mi];
+    std::string sentence = match_sentence(r, m);
+    for (std::size_t p; (p = sentence.find("**")) != std::string::npos;) sentence.erase(p, 2);
+    o << "<h2>Matched state" << (r.matched.size() > 1 ? " " + std::to_string(mi) : "") << "</h2>\n<p>"
+      << html_escape(sentence) << "</p>\n";
+    o << "<h3>Distances</h3>\n" << html_table(distance_table(r, m));
+    o << "<p>95 % percentile bootstrap over particles (B = " << r.options.bootstrap.replicates
+      << "); noise floor = the same distance between two random halves of the experiment.</p>\n";
+    o << "<h3>Structure classes</h3>\n" << html_table(class_table(r, m));
+    o << "<h3>F6 per region and packing fractions</h3>\n" << html_table(region_table(r, m));
+  }
+  o << "<h2>Figures</h2>\n";
+  for (const auto& fr : figures) {
+    o << "<h3>" << html_escape(fr.name) << "</h3>\n<p>" << html_escape(fr.title) << "</p>\n";
+    if (!fr.png.empty()) {
+      const std::string bytes = read_file(dir + "/" + fr.png);
+      if (!bytes.empty()) o << "<img alt=\"" << html_escape(fr.name) << "\" src=\"data:image/png;base64," << base64_encode(bytes) << "\">\n";
+    }
+    if (!fr.note.empty()) o << "<p class=\"warn\">" << html_escape(fr.note) << "</p>\n";
+  }
+  o << "</body></html>\n";
+  return o.str();
+}
+
+void write_reports(const CompareResult& r, const std::vector<FigureRecord>& figures, const ReportContext& ctx,
+                   const std::string& dir) {
+  write_text(dir + "/report.json", report_json(r, figures, ctx).dump(2) + "\n");
+  write_text(dir + "/report.md", report_markdown(r, figures, ctx));
+  write_text(dir + "/report.html", report_html(r, figures, ctx, dir));
+}
+
+std::string summary_text(const CompareResult& r) {
+  std::ostringstream o;
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "experiment  %s: F6_exp = %.4f (%zu particles included)\n", r.exp_info.path.c_str(),
+                r.f6_exp.F6, r.n_exp);
+  o << buf;
+  std::snprintf(buf, sizeof buf, "simulation  %s: %zu frames, F6 %.4f .. %.4f\n", r.sim_info.path.c_str(),
+                r.sim_info.n_frames, r.match.f6_min, r.match.f6_max);
+  o << buf;
+  o << "crossings   " << r.match.crossings.size() << " (pick " << pick_name(r.options.match.pick) << ")\n";
+  for (const auto& m : r.matched) {
+    if (m.outside)
+      std::snprintf(buf, sizeof buf, "NO MATCH    F6_exp outside the trajectory's range; closest frame %zu (t = %.6g s, F6_sim = %.4f)\n",
+                    m.frame, m.time, m.F6);
+    else
+      std::snprintf(buf, sizeof buf, "matched     t = %.6g s%s, frame %zu (t = %.6g s), F6_sim = %.4f (%+.4f)\n",
+                    m.crossing.time,
+                    std::isfinite(m.crossing.periods) ? (" (" + f("%.1f", m.crossing.periods) + " periods)").c_str() : "",
+                    m.frame, m.time, m.F6, m.crossing.f6_offset);
+    o << buf;
+    auto line = [&](const char* name, const Interval& iv, const NoiseFloor& nf) {
+      std::snprintf(buf, sizeof buf, "  %-16s %10.4g  [%.4g, %.4g]   noise floor %.4g\n", name, iv.value, iv.lo, iv.hi, nf.mean);
+      o << buf;
+    };
+    line("W1(S6)", m.w1_s6, r.nf_w1_s6);
+    line("KS(S6)", m.ks_s6, r.nf_ks_s6);
+    line("JS(W4,Q6)", m.js_q6w4, r.nf_js_q6w4);
+    line("energy(W4,Q6)", m.energy_q6w4, r.nf_energy_q6w4);
+    std::snprintf(buf, sizeof buf, "  classes exp/sim  HCP %.3f/%.3f  FCC %.3f/%.3f  SH %.3f/%.3f  other %.3f/%.3f\n",
+                  r.classes_exp[0], m.classes_sim[0], r.classes_exp[1], m.classes_sim[1], r.classes_exp[2], m.classes_sim[2],
+                  r.classes_exp[4], m.classes_sim[4]);
+    o << buf;
+  }
+  return o.str();
+}
+
+}  // namespace gx::cmp

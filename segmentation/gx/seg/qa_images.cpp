@@ -1,0 +1,129 @@
+#include "gx/seg/qa_images.hpp"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "gx/errors.hpp"
+
+namespace gx::seg {
+namespace {
+
+cv::Scalar flag_colour(uint32_t f) {
+  if (f & kFlagCut) return {0, 0, 255};
+  if ((f & kFlagWall) && (f & kFlagBottom)) return {255, 0, 255};
+  if (f & kFlagWall) return {255, 80, 0};
+  if (f & kFlagBottom) return {0, 220, 255};
+  return {0, 200, 0};
+}
+
+// axis: 2 = xy slice at z = pos, 1 = xz at y = pos, 0 = yz at x = pos.
+cv::Mat slice_image(const Volume& v, int axis, int pos, float lo, float hi, int scale) {
+  const int w = axis == 0 ? v.ny : v.nx;
+  const int h = axis == 2 ? v.ny : v.nz;
+  cv::Mat g(h, w, CV_8UC1);
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      float x = axis == 2 ? v.at(c, r, pos) : axis == 1 ? v.at(c, pos, r) : v.at(pos, c, r);
+      g.at<uint8_t>(r, c) = uint8_t(std::clamp((x - lo) / (hi - lo) * 255.f, 0.f, 255.f));
+    }
+  cv::Mat big, col;
+  cv::resize(g, big, cv::Size(w * scale, h * scale), 0, 0, cv::INTER_NEAREST);
+  cv::cvtColor(big, col, cv::COLOR_GRAY2BGR);
+  return col;
+}
+
+}  // namespace
+
+std::vector<std::string> write_qa_images(const std::string& folder, const Volume& v, const std::vector<Bead>& beads,
+                                         const ContainerFit& cf, double vs, const std::string& unit) {
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw Error(folder + ": cannot create the QA folder (" + ec.message() + ")");
+  std::vector<float> sample;
+  for (std::size_t q = 0; q < v.data.size(); q += std::max<std::size_t>(1, v.data.size() / 200000)) sample.push_back(v.data[q]);
+  std::sort(sample.begin(), sample.end());
+  const float lo = sample[sample.size() / 200], hi = std::max(lo + 1e-3f, sample[sample.size() - 1 - sample.size() / 200]);
+  const int scale = std::max(1, 800 / std::max({v.nx, v.ny, v.nz}));
+  std::vector<std::string> written;
+  auto save = [&](const std::string& name, const cv::Mat& m) {
+    const std::string p = (std::filesystem::path(folder) / name).string();
+    if (!cv::imwrite(p, m)) throw Error(p + ": cannot write PNG");
+    written.push_back(p);
+  };
+  auto draw = [&](cv::Mat& img, int axis, int pos) {
+    const double s = scale;
+    auto P = [&](double a, double b) { return cv::Point(int(std::lround((a + 0.5) * s)), int(std::lround((b + 0.5) * s))); };
+    for (const Bead& b : beads) {
+      Vec3 c = b.fit.centre;
+      c.z() -= v.z0;
+      const double d = axis == 2 ? c.z() - pos : axis == 1 ? c.y() - pos : c.x() - pos;
+      if (std::abs(d) >= b.fit.radius) continue;
+      const double rr = std::sqrt(b.fit.radius * b.fit.radius - d * d);
+      cv::Point p = axis == 2 ? P(c.x(), c.y()) : axis == 1 ? P(c.x(), c.z()) : P(c.y(), c.z());
+      cv::circle(img, p, std::max(1, int(std::lround(rr * s))), flag_colour(b.flags), 1, cv::LINE_AA);
+      if (std::abs(d) < 0.5) cv::drawMarker(img, p, flag_colour(b.flags), cv::MARKER_CROSS, 5, 1);
+    }
+    if (axis == 2 && cf.r_inner > 0) {
+      const double zf = pos + v.z0;
+      const Vec3 a = cf.axis_point + cf.axis_dir * (zf / cf.axis_dir.z());
+      cv::circle(img, P(a.x(), a.y()), int(std::lround(cf.r_inner * s)), {255, 255, 0}, 1, cv::LINE_AA);
+    }
+    char label[128];
+    std::snprintf(label, sizeof label, "%s=%d  voxel %.4g %s", axis == 2 ? "z" : axis == 1 ? "y" : "x", axis == 2 ? pos + v.z0 : pos, vs, unit.c_str());
+    cv::putText(img, label, {5, 15}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 255, 255}, 1, cv::LINE_AA);
+  };
+  const int zs[5] = {v.nz / 2, v.nz / 8, v.nz / 4, 3 * v.nz / 4, 7 * v.nz / 8};
+  for (int z : zs) {
+    cv::Mat img = slice_image(v, 2, z, lo, hi, scale);
+    draw(img, 2, z);
+    char name[64];
+    std::snprintf(name, sizeof name, "xy_z%04d.png", z + v.z0);
+    save(name, img);
+  }
+  {
+    cv::Mat img = slice_image(v, 1, v.ny / 2, lo, hi, scale);
+    draw(img, 1, v.ny / 2);
+    save("xz_central.png", img);
+  }
+  {
+    cv::Mat img = slice_image(v, 0, v.nx / 2, lo, hi, scale);
+    draw(img, 0, v.nx / 2);
+    save("yz_central.png", img);
+  }
+  // Diameter histogram.
+  std::vector<double> d;
+  for (const Bead& b : beads) if (!(b.flags & kFlagCut)) d.push_back(2 * b.fit.radius * vs);
+  if (d.empty()) for (const Bead& b : beads) d.push_back(2 * b.fit.radius * vs);
+  if (!d.empty()) {
+    std::sort(d.begin(), d.end());
+    const double a = d.front(), bmax = std::max(d.back(), a * 1.0001 + 1e-9);
+    const int nb = 40, W = 640, H = 360, m = 40;
+    std::vector<int> h(nb, 0);
+    for (double x : d) h[std::clamp(int((x - a) / (bmax - a) * nb), 0, nb - 1)]++;
+    const int hm = *std::max_element(h.begin(), h.end());
+    cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+    for (int i = 0; i < nb; ++i) {
+      const int x0 = m + i * (W - 2 * m) / nb, x1 = m + (i + 1) * (W - 2 * m) / nb - 1;
+      const int y = H - m - int(double(h[i]) / hm * (H - 2 * m));
+      cv::rectangle(img, {x0, y}, {x1, H - m}, {180, 120, 40}, cv::FILLED);
+    }
+    cv::line(img, {m, H - m}, {W - m, H - m}, {0, 0, 0});
+    char t[160];
+    std::snprintf(t, sizeof t, "diameter (%s): %zu beads, median %.4g, range %.4g - %.4g", unit.c_str(), d.size(), d[d.size() / 2], a, bmax);
+    cv::putText(img, t, {m, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
+    std::snprintf(t, sizeof t, "%.4g", a);
+    cv::putText(img, t, {m, H - m + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
+    std::snprintf(t, sizeof t, "%.4g", bmax);
+    cv::putText(img, t, {W - m - 40, H - m + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
+    save("diameter_histogram.png", img);
+  }
+  return written;
+}
+
+}  // namespace gx::seg

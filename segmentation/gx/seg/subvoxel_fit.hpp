@@ -1,0 +1,60 @@
+// Sub-voxel refinement of bead centres and radii by fitting a blurred-sphere grey-value model.
+//
+// Model (voxel units): a ball of radius R convolved with an isotropic Gaussian PSF of sd sigma has,
+// at distance d from its centre, the exact profile
+//   P(d; R, sigma) = 1/2 [erf(a) + erf(b)] - sigma / (sqrt(2 pi) d) [exp(-a^2) - exp(-b^2)],
+//   a = (R - d) / (sqrt 2 sigma), b = (R + d) / (sqrt 2 sigma)
+// (the voxel's partial-volume box adds about 1/12 voxel^2 to sigma^2, absorbed by the fitted sigma).
+// Non-overlapping spheres add linearly before the (linear) blur, so a voxel near bead i is modelled as
+//   I(x) = bg + (fg - bg) [P_i(x) + sum_{j != i} P_j(x)],
+// the neighbours j held at their current estimates. Per bead, Levenberg-Marquardt fits the centre,
+// R, sigma, the local grey levels fg, bg and a linear gradient of the bead level across the bead
+// (10 parameters: I = bg + (fg - bg + g.(x - c0)) occ; local levels and the gradient absorb cupping)
+// to the raw grey values within R + 3 sigma + 1.5 of the centre, skipping voxels outside the volume
+// and those the `FitDomain` excludes (container wall, plate, outside the field of view). Sweeps
+// over all beads (Jacobi: neighbours from the previous sweep) are repeated `sweeps` times.
+#pragma once
+#include <vector>
+
+#include "gx/packing.hpp"
+#include "gx/seg/volume.hpp"
+
+namespace gx::seg {
+
+struct SphereFit {
+  Vec3 centre = Vec3::Zero();  // voxel index coordinates of the volume (z relative to volume.z0)
+  double radius = 0, sigma = 1, fg = 0, bg = 0;
+  double rms = 0;            // residual rms (grey)
+  double quality = 0;        // |fg - bg| / rms: contrast-to-residual ratio of the fit
+  int n_voxels = 0, iterations = 0;
+  bool ok = false;           // converged to plausible values
+};
+
+// Voxels usable for fitting: inside the FOV circle, inside the container (rho < r_limit), above the
+// plate (s > s_min along the axis). Disabled parts have has_* = false.
+struct FitDomain {
+  bool has_cylinder = false;
+  Vec3 axis_point = Vec3::Zero(), axis_dir = Vec3(0, 0, 1);  // voxel coordinates
+  double r_limit = 0;       // voxels with distance to the axis >= r_limit are excluded
+  bool has_plate = false;
+  double s_min = 0;         // voxels with (x - axis_point) . axis_dir <= s_min are excluded
+  bool has_fov = false;
+  double fov_x = 0, fov_y = 0, fov_r = 0;
+  bool usable(double x, double y, double z) const;
+};
+
+// The profile P and its derivatives (exposed for the tests).
+double blurred_ball(double d, double R, double sigma, double* dd = nullptr, double* dR = nullptr,
+                    double* dsigma = nullptr);
+
+class SphereFitter {
+ public:
+  SphereFitter(int max_iterations = 15, int sweeps = 2) : max_iter_(max_iterations), sweeps_(sweeps) {}
+  // `init`: starting centres/radii/sigma/levels (voxel units). Returns one fit per input, same order.
+  std::vector<SphereFit> compute(const Volume& volume, const FitDomain& domain, std::vector<SphereFit> init) const;
+
+ private:
+  int max_iter_, sweeps_;
+};
+
+}  // namespace gx::seg

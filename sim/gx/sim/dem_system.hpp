@@ -1,0 +1,94 @@
+// The DEM engine: spheres in the container (walls.hpp) with the LIGGGHTS Hertz-Mindlin contact law
+// (contact_model.hpp), a Verlet list (neighbour_list.hpp) and velocity Verlet (integrator.hpp).
+// Force loop: OpenMP over rows of the half list, each thread accumulating into its own force
+// buffer, buffers summed in thread order: no atomics, and for a fixed thread count the result is
+// deterministic (bit-identical between runs and across checkpoint/resume).
+// Units SI; lab frame (z up, origin at the bottom plate's rest position on the axis).
+#pragma once
+#include <vector>
+
+#include "gx/sim/contact_history.hpp"
+#include "gx/sim/contact_model.hpp"
+#include "gx/sim/material.hpp"
+#include "gx/sim/neighbour_list.hpp"
+#include "gx/sim/particle_data.hpp"
+#include "gx/sim/walls.hpp"
+
+namespace gx::sim {
+
+struct SystemParams {
+  Material material;
+  ContactModelSpec model;
+  double gravity = 9.8;     // m/s^2, along -z
+  double dt = 1e-7;         // s
+  double skin = 0.0;        // m; <= 0: 0.1 x the largest diameter
+  int threads = 1;
+  double viscous = 0.0;     // global viscous damping F = -viscous m v (1/s); settling only
+  bool walls_enabled = true;
+};
+
+struct ForceStats {
+  double max_overlap = 0.0;  // largest overlap of the last force evaluation (m)
+  std::size_t contacts = 0;  // sphere-sphere contacts of the last force evaluation
+};
+
+class DemSystem {
+ public:
+  DemSystem(SystemParams params, Walls walls);
+
+  ParticleData& particles() { return p_; }
+  const ParticleData& particles() const { return p_; }
+  Walls& walls() { return walls_; }
+  const Walls& walls() const { return walls_; }
+  ContactHistory& history() { return hist_; }
+  NeighbourList& list() { return list_; }
+  const SystemParams& params() const { return params_; }
+  void set_viscous(double v) { params_.viscous = v; }
+  void restore_skin(double s) {
+    params_.skin = s;
+    list_.set_skin(s);
+  }
+  void set_threads(int t);
+
+  double time() const { return time_; }
+  long long step_count() const { return step_; }
+  void set_clock(double t, long long step) { time_ = t; step_ = step; }
+
+  // After adding or replacing particles: rebuilds the list, sizes the history and computes the
+  // forces without advancing the history (like LAMMPS setup).
+  void initialise();
+  // Advances by one time step.
+  void step();
+  void run(long long steps) {
+    for (long long s = 0; s < steps; ++s) step();
+  }
+  // Forces for the current state; advance_history = false leaves the tangential history unchanged.
+  void compute_forces(bool advance_history);
+
+  double kinetic_energy() const;              // translational + rotational (J), spheres only
+  double translational_kinetic_energy() const;
+  const ForceStats& force_stats() const { return stats_; }
+  const PairCoefficients& pair_coefficients() const { return pp_; }
+  const PairCoefficients& wall_coefficients() const { return pw_; }
+
+ private:
+  template <TangentialModel TM>
+  void compute_forces_impl(double dt_history);
+  void rebuild();
+
+  SystemParams params_;
+  Walls walls_;
+  ParticleData p_;
+  NeighbourList list_;
+  ContactHistory hist_;
+  PairCoefficients pp_, pw_;
+  double time_ = 0.0;
+  long long step_ = 0;
+  std::vector<std::vector<double>> tbuf_;
+  std::vector<double> tlid_, tmax_;
+  std::vector<std::size_t> tcontacts_;
+  ForceStats stats_;
+  bool final_kick_ = false;
+};
+
+}  // namespace gx::sim

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# demsim end to end: a tiny protocol (200 spheres, E x 1e-3, 4 periods) writes a valid sim.h5;
+# interrupt + resume; export-liggghts; exit codes for bad configuration and bad --initial.
+# Args: BIN_DIR SHARED_DIR SCRATCH_DIR
+set -u
+BIN="$(cd "$1" && pwd)"; SCRATCH="$3"
+mkdir -p "$SCRATCH"; cd "$SCRATCH" || exit 1
+rm -f small.h5 small.h5.ckpt
+fail() { echo "FAIL: $*" >&2; exit 1; }
+SMALL=(--set particles.count=200 --set container.diameter=0.012 --set material.stiffness_scale=0.001
+       --set vibration.periods=4 --set output.every_periods=2 --set relax.max_time=0.05)
+"$BIN/demsim" run "${SMALL[@]}" -o small.h5 2> run.log || { cat run.log; fail "demsim run exited $?"; }
+[ -s small.h5 ] || fail "small.h5 missing"
+[ -s small.h5.ckpt ] || fail "checkpoint missing"
+/usr/bin/python3 - <<'PY' || fail "sim.h5 content"
+import h5py, numpy as np
+f = h5py.File("small.h5", "r")
+pos = f["particles/all/position/value"]
+assert pos.shape[0] == 4 and pos.shape[1] == 200, pos.shape   # initial, periods 2 and 4, final
+stage = f["observables/stage/value"][:]
+assert list(stage) == [0, 1, 1, 2], stage
+f6 = f["observables/F6/value"][:]
+assert np.all(np.isfinite(f6)), f6
+phi = f["observables/packing_fraction/value"][:]
+assert np.all((phi > 0.3) & (phi < 0.75)), phi
+PY
+grep -q "particle-steps/s" run.log || fail "no progress line"
+# TOML protocol file
+cat > p.toml <<'TOML'
+preset = "D30"
+[particles]
+count = 100
+[container]
+diameter = 0.012
+[material]
+stiffness_scale = 0.001
+friction = 0.2
+[vibration]
+periods = 1
+[relax]
+max_time = 0.02
+TOML
+"$BIN/demsim" run p.toml -o toml.h5 2> toml.log || { cat toml.log; fail "demsim run p.toml"; }
+# --initial from the first frame of the previous run
+"$BIN/demsim" run --initial small.h5 "${SMALL[@]}" --set vibration.periods=1 -o init.h5 2> init.log || { cat init.log; fail "--initial"; }
+# Exit codes: 2 bad --set key, 2 bad value, 2 overlap guard, 3 bad --initial, 3 bad TOML key.
+"$BIN/demsim" run --set no.such=1 -o x.h5 2>/dev/null; [ $? -eq 2 ] || fail "bad --set key: want exit 2"
+"$BIN/demsim" run --set particles.count=abc -o x.h5 2>/dev/null; [ $? -eq 2 ] || fail "bad value: want exit 2"
+"$BIN/demsim" run --set material.stiffness_scale=1e-6 -o x.h5 2>/dev/null; [ $? -eq 2 ] || fail "overlap guard: want 2"
+echo "not a packing" > bad.xyz
+"$BIN/demsim" run --initial bad.xyz "${SMALL[@]}" -o x.h5 2>/dev/null; [ $? -eq 3 ] || fail "bad --initial: want exit 3"
+"$BIN/demsim" run --initial does_not_exist.h5 "${SMALL[@]}" -o x.h5 2>/dev/null; [ $? -eq 3 ] || fail "missing --initial: want 3"
+printf '[material]\nfrictio = 0.2\n' > bad.toml
+"$BIN/demsim" run bad.toml -o x.h5 2>/dev/null; [ $? -eq 3 ] || fail "bad TOML key: want exit 3"
+[ ! -e x.h5 ] || fail "a failed run left x.h5"
+"$BIN/demsim" export-liggghts "${SMALL[@]}" -o deck 2>/dev/null || fail "export-liggghts"
+grep -q "pair_style gran model hertz tangential history" deck/in.demsim || fail "deck content"
+echo "demsim_small: OK"

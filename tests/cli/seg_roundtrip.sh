@@ -1,0 +1,22 @@
+#!/bin/bash
+# xct-synth -> xct2centroids round trip: recall/precision and centre RMS against the ground truth,
+# exp.h5 + CSV + QA images written. Args: bin dir, shared dir, scratch dir.
+set -euo pipefail
+BIN=$1; SHARED=$2; S=$3
+rm -rf "$S"; mkdir -p "$S"
+"$BIN/xct-synth" --generate 200 --generate-seed 4 --voxels-per-diameter 13 --preset moderate -o "$S/scan.tif" 2> "$S/synth.log"
+dims=$(grep -o '([0-9]*x[0-9]*x[0-9]*' "$S/synth.log" | tr -d '(' | tr 'x' ' ')
+"$BIN/xct2centroids" "$S/scan.tif" -o "$S/exp.h5" --csv "$S/centres.csv" --qa "$S/qa" > "$S/summary.txt" 2> "$S/progress.log"
+test -s "$S/exp.h5"; test -s "$S/centres.csv"; test -s "$S/qa/diameter_histogram.png"; ls "$S"/qa/xy_z*.png > /dev/null
+head -1 "$S/centres.csv" | grep -q '^id,x,y,z,r,x_vox,y_vox,z_vox'
+grep -q "beads found" "$S/summary.txt"
+# Thresholds: the issue's moderate targets (recall/precision >= 0.99 on 200 beads, RMS <= 0.1 voxel).
+/usr/bin/python3 "$(dirname "$0")/../../bench/seg_match.py" "$S/scan.truth.csv" "$S/centres.csv" $dims --json > "$S/match.json"
+/usr/bin/python3 - "$S/match.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+print(m)
+ok = m["recall"] >= 0.99 and m["precision"] >= 0.99 and m["rms_bulk"] <= 0.1 and m["rms_wall"] <= 0.2
+sys.exit(0 if ok else 1)
+PY
+echo "seg_roundtrip: ok"

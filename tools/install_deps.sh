@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs granxtal's build and run dependencies from Debian 12 packages (only the missing ones).
+set -euo pipefail
+PKGS=(build-essential cmake pkg-config
+      libinsighttoolkit5-dev libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
+      libhdf5-dev libopencv-dev libtiff-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
+      libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
+      python3 python3-numpy python3-h5py python3-mdanalysis)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install_deps: all ${#PKGS[@]} packages present" >&2
+  exit 0
+fi
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+echo "install_deps: installing ${missing[*]}" >&2
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
