@@ -7,6 +7,7 @@
 
 #include <csignal>
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 
 #include "gx/atomic_file.hpp"
@@ -88,7 +89,18 @@ gx::sim::Config build_config(const ConfigOptions& o) {
 
 int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::string& ckpt) {
   install_signal_handlers();
-  const bool done = proto.run([] { return g_interrupted != 0; }, &std::cerr);
+  // Test hook (tests/cli/demsim_small.sh): raise SIGINT once this many vibration periods are done,
+  // so that the interrupt/resume path is exercised deterministically through the real handler.
+  const char* hook = std::getenv("GX_DEMSIM_SIGINT_AFTER_PERIODS");
+  const long long sigint_after = hook ? std::atoll(hook) : -1;
+  const bool done = proto.run(
+      [&] {
+        if (sigint_after >= 0 && !g_interrupted && proto.state().stage == gx::sim::Protocol::kVibrate &&
+            proto.state().periods_done >= sigint_after)
+          std::raise(SIGINT);
+        return g_interrupted != 0;
+      },
+      &std::cerr);
   if (!done) {
     std::cerr << "demsim: interrupted; " << out << " holds " << proto.state().frames_written
               << " frames; continue with: demsim resume " << ckpt << "\n";

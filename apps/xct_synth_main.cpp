@@ -92,8 +92,14 @@ int main(int argc, char** argv) {
       if (t.frames.empty()) throw gx::InputError(input, "no frames");
       pk = frame == std::size_t(-1) ? t.frames.back() : t.frames.at(std::min(frame, t.frames.size() - 1));
       pk.provenance.input_path = input;
-      if (pk.length_unit == "1" || pk.length_unit == "d") {
-        if (P.physical_diameter_mm <= 0) P.physical_diameter_mm = 2.3;
+      double rmean = 0;
+      for (double r : pk.radius) rmean += r / double(pk.size());
+      // Dimensionless packings (d = 1, or read as metres without a unit: beads of > 5 cm are not
+      // what a micro-CT scans) are scaled to 2.3 mm beads unless --physical-diameter says otherwise.
+      if (P.physical_diameter_mm <= 0 && (pk.length_unit == "1" || pk.length_unit == "d" || 2 * rmean > 0.05)) {
+        P.physical_diameter_mm = 2.3;
+        std::cerr << "xct-synth: packing looks dimensionless (mean diameter " << 2 * rmean
+                  << "): scaled to 2.3 mm beads (--physical-diameter)\n";
       }
     }
     gx::seg::SynthTruth truth;

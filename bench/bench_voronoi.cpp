@@ -13,6 +13,7 @@
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +23,7 @@
 #include <iostream>
 #include <random>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "gx/ana/voronoi.hpp"
@@ -133,20 +135,48 @@ int volumes(int argc, char** argv) {
     return 2;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  FILE* f = std::fopen(argv[2], "r");
+  // Whole file at once, std::from_chars: text parsing must not dominate the comparison.
+  FILE* f = std::fopen(argv[2], "rb");
   if (!f) {
     std::cerr << argv[2] << ": cannot open\n";
     return 3;
   }
   Vec3List p;
   std::vector<long> ids;
-  long id;
-  double x, y, z;
-  while (std::fscanf(f, "%ld %lf %lf %lf", &id, &x, &y, &z) == 4) {
-    ids.push_back(id);
-    p.emplace_back(x, y, z);
+  {
+    std::string text;  // freed before the computation (peak memory is reported)
+    char buf[1 << 16];
+    std::size_t got;
+    while ((got = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, got);
+    std::fclose(f);
+    const char* c = text.data();
+    const char* end = c + text.size();
+    auto skip = [&] {
+      while (c < end && (*c == ' ' || *c == '\t' || *c == '\n' || *c == '\r')) ++c;
+    };
+    while (true) {
+      long id = 0;
+      double x[3];
+      skip();
+      if (c >= end) break;
+      auto r = std::from_chars(c, end, id);
+      if (r.ec != std::errc()) break;
+      c = r.ptr;
+      bool ok = true;
+      for (double& xv : x) {
+        skip();
+        auto rd = std::from_chars(c, end, xv);
+        if (rd.ec != std::errc()) {
+          ok = false;
+          break;
+        }
+        c = rd.ptr;
+      }
+      if (!ok) break;
+      ids.push_back(id);
+      p.emplace_back(x[0], x[1], x[2]);
+    }
   }
-  std::fclose(f);
   Vec3 lo, hi;
   for (int a = 0; a < 3; ++a) {
     lo[a] = std::atof(argv[4 + 2 * a]);
@@ -158,9 +188,21 @@ int volumes(int argc, char** argv) {
   gx::ana::VoronoiCells v;
   v.compute(p, r, gx::Container::make_box(lo, hi, {false, false, false}));
   const auto t2 = std::chrono::steady_clock::now();
-  FILE* o = std::fopen(argv[3], "w");
+  FILE* o = std::fopen(argv[3], "wb");
   if (!o) return 1;
-  for (std::size_t i = 0; i < p.size(); ++i) std::fprintf(o, "%ld %.17g\n", ids[i], v.volume()[i]);
+  {
+    std::string out;
+    out.reserve(p.size() * 32);
+    char buf[64];
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      auto r = std::to_chars(buf, buf + sizeof buf, ids[i]);
+      *r.ptr++ = ' ';
+      r = std::to_chars(r.ptr, buf + sizeof buf, v.volume()[i]);  // shortest round-trip form
+      *r.ptr++ = '\n';
+      out.append(buf, r.ptr);
+    }
+    std::fwrite(out.data(), 1, out.size(), o);
+  }
   std::fclose(o);
   const auto t3 = std::chrono::steady_clock::now();
   rusage ru{};

@@ -47,6 +47,7 @@ boundary f f f
 newton off
 communicate single vel yes
 units si
+hard_particles yes
 read_data bed.data
 neighbor 0.00023 bin
 neigh_modify delay 0

@@ -1,6 +1,6 @@
 #!/bin/bash
 # Accuracy and speed of xct2centroids vs the scikit-image baseline on volumes rendered by xct-synth.
-# usage: bench/seg_accuracy.sh BIN_DIR [SCRATCH_DIR] [--big]
+# usage: bench/seg_accuracy.sh BIN_DIR [SCRATCH_DIR] [--big]   (ONLY=case runs one case)
 #   --big adds the 5000-bead ~30-Mvoxel scan of the speed/memory target (takes minutes).
 # Prints one line per (case, method): recall, precision, centre RMS bulk/wall (voxels), CPU s, peak RSS.
 set -euo pipefail
@@ -19,6 +19,7 @@ cases=(
 printf "%-9s %-9s %7s %7s %7s %9s %9s %8s %9s\n" case method truth recall prec rms_bulk rms_wall cpu_s peak_MiB
 for c in "${cases[@]}"; do
   set -- $c; name=$1; n=$2; seed=$3; vpd=$4; shift 4
+  [ -n "${ONLY:-}" ] && [ "$ONLY" != "$name" ] && continue
   "$BIN/xct-synth" --generate $n --generate-seed $seed --voxels-per-diameter $vpd "$@" -o "$S/$name.tif" 2> "$S/$name.synth.log"
   dims=$(grep -o '([0-9]*x[0-9]*x[0-9]*' "$S/$name.synth.log" | tr -d '(' | tr 'x' ' ')
   /usr/bin/time -v "$BIN/xct2centroids" "$S/$name.tif" -o "$S/$name.h5" --csv "$S/$name.gx.csv" -q > "$S/$name.gx.summary" 2> "$S/$name.gx.time" || true

@@ -285,6 +285,19 @@ Trajectory read_extxyz(const std::string& path, const ReadOptions& options) {
         }
       }
     }
+    // One layout for the whole trajectory: the same velocities and fields in every frame.
+    if (!traj.frames.empty()) {
+      const Packing& f0 = traj.frames.front();
+      auto same_keys = [](const auto& a, const auto& b) {
+        if (a.size() != b.size()) return false;
+        for (auto ia = a.begin(), ib = b.begin(); ia != a.end(); ++ia, ++ib)
+          if (ia->first != ib->first) return false;
+        return true;
+      };
+      if (f0.has_velocity() != p.has_velocity() || f0.flags.empty() != p.flags.empty() ||
+          !same_keys(f0.fields, p.fields) || !same_keys(f0.int_fields, p.int_fields))
+        throw InputError(path, where + "the Properties columns differ from those of frame 0");
+    }
     traj.frames.push_back(std::move(p));
   }
   if (traj.frames.empty()) throw InputError(path, "empty file: no extended XYZ frame");

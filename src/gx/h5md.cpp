@@ -1195,7 +1195,8 @@ struct StreamCore {
 
   hid_t open_fapl() {
     hid_t fapl = ckid(H5Pcreate(H5P_FILE_ACCESS), "H5Pcreate");
-    // The 1.8 object format: dense attribute storage (many run parameters), readable by HDF5 >= 1.8.
+    // The HDF5 1.8 object format (indexed link and attribute storage: fast with thousands of run
+    // parameters), readable by any HDF5 >= 1.8, unlike the 1.10 format.
     H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18);
     return fapl;
   }

@@ -60,6 +60,8 @@ Trajectory read_any(const std::string& path, const ReadOptions& options) {
   switch (f) {
     case Format::h5md: {
       Trajectory t = read_h5md(path);
+      // The same invariants as for every text input (coincident particles included).
+      validate_trajectory(t, path);
       if (options.cylinder_radius > 0) {
         for (const Packing& p : t.frames)
           if (p.container.kind == Container::Kind::cylinder)

@@ -90,7 +90,7 @@ TEST(Neighbours, SmallPeriodicBoxFewCells) {
 }
 
 TEST(Neighbours, StressSmallBoxesAllPeriodicities) {
-  // Grids of 1-5 cells per axis, full and partial wrap-around, k up to N - 1.
+  // Grids of 1-5 cells per axis, full and partial wrap-around, k up to 40 (N - 1 for the smallest).
   uint64_t seed = 100;
   for (double L : {1.5, 2.5, 3.2, 4.7, 6.0})
     for (int mask = 0; mask < 8; ++mask) {
@@ -98,7 +98,7 @@ TEST(Neighbours, StressSmallBoxesAllPeriodicities) {
       const Vec3 lo(0.3, -1, 2), hi = lo + Vec3(L, 1.3 * L, 0.8 * L);
       const std::size_t n = 20 + static_cast<std::size_t>(8 * L * L);
       const auto p = random_points(n, lo, hi, ++seed);
-      for (int k : {1, 12, static_cast<int>(n) - 1}) expect_same_as_oracle(p, Container::make_box(lo, hi, per), k);
+      for (int k : {1, 12, std::min(static_cast<int>(n) - 1, 40)}) expect_same_as_oracle(p, Container::make_box(lo, hi, per), k);
     }
 }
 

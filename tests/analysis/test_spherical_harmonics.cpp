@@ -82,14 +82,21 @@ TEST(SphericalHarmonics, AdditionTheorem) {
 
 namespace {
 TEST(SphericalHarmonics, AccumulateEqualsEvaluate) {
-  gx::ana::SphericalHarmonics sh(8);
-  std::vector<double> re(sh.count()), im(sh.count()), rs(sh.count(), 1.0), is(sh.count(), -2.0);
-  const gx::Vec3 v = gx::Vec3(0.2, -0.9, 0.35).normalized();
-  sh.evaluate(v[0], v[1], v[2], re.data(), im.data());
-  sh.accumulate(v[0], v[1], v[2], rs.data(), is.data());
-  for (std::size_t i = 0; i < sh.count(); ++i) {
-    EXPECT_NEAR(rs[i], 1.0 + re[i], 1e-15);
-    EXPECT_NEAR(is[i], -2.0 + im[i], 1e-15);
+  // lmax 4, 6, 8 take the unrolled path, the others the generic one; both must equal evaluate().
+  for (int L : {3, 4, 6, 8, 10}) {
+    gx::ana::SphericalHarmonics sh(L);
+    std::vector<double> re(sh.count()), im(sh.count()), rs(sh.count(), 1.0), is(sh.count(), -2.0);
+    std::vector<unsigned char> want(L + 1, 1);
+    want[1] = 0;  // a skipped degree stays untouched
+    const gx::Vec3 v = gx::Vec3(0.2, -0.9, 0.35).normalized();
+    sh.evaluate(v[0], v[1], v[2], re.data(), im.data());
+    sh.accumulate(v[0], v[1], v[2], rs.data(), is.data(), want.data());
+    for (int l = 0; l <= L; ++l)
+      for (int m = 0; m <= l; ++m) {
+        const auto i = gx::ana::SphericalHarmonics::index(l, m);
+        EXPECT_NEAR(rs[i], 1.0 + (l == 1 ? 0.0 : re[i]), 1e-15) << L << " " << l << " " << m;
+        EXPECT_NEAR(is[i], -2.0 + (l == 1 ? 0.0 : im[i]), 1e-15) << L << " " << l << " " << m;
+      }
   }
 }
 }  // namespace

@@ -59,5 +59,24 @@ rc=$?
 ls "$S" | grep -q -e '\.tmp\.' -e '\.old\.' && { echo "FAIL: temporary left: $(ls "$S")"; fail=1; }
 $PY -c "import json,sys; j=json.load(open('$S/out/report.json')); sys.exit(0 if j['region_match'] and j['region_match']['region']=='core' and j['options']['pick']=='all' and len(j['matched'])==len(j['match']['crossings']) else 1)" \
   || { echo "FAIL: --pick all / --match-region core not reflected"; fail=1; }
+# The simulation as a LAMMPS/LIGGGHTS text dump (importable format read directly; steps only).
+$PY - "$S" <<'PYEOF'
+import h5py, sys
+s = sys.argv[1]
+with h5py.File(s + "/sim.h5", "r") as f:
+    P = f["particles/all/position/value"][...]; r = f["particles/all/radius"][...]
+    ids = f["particles/all/id"][...]; steps = f["particles/all/position/step"][...]
+with open(s + "/sim.dump", "w") as o:
+    for k in range(P.shape[0]):
+        o.write("ITEM: TIMESTEP\n%d\nITEM: NUMBER OF ATOMS\n%d\nITEM: BOX BOUNDS ff ff ff\n-12 12\n-12 12\n0 30\n"
+                "ITEM: ATOMS id x y z radius\n" % (steps[k], P.shape[1]))
+        for i in range(P.shape[1]):
+            o.write("%d %.9g %.9g %.9g %.9g\n" % (ids[i], P[k, i, 0], P[k, i, 1], P[k, i, 2], r[i]))
+PYEOF
+"$C" --exp "$S/exp.h5" --sim "$S/sim.dump" -o "$S/out_dump" --length-unit 1 --bootstrap 0 --no-figures > "$S/stdout3" 2> "$S/stderr3"
+rc=$?
+[ $rc = 0 ] || { echo "FAIL: dump input exit $rc: $(tail -n 1 "$S/stderr3")"; fail=1; }
+$PY -c "import json,sys; j=json.load(open('$S/out_dump/report.json')); sys.exit(0 if j['time_axis']=='step' and abs(j['matched'][0]['frame']-$K)<=1 else 1)" \
+  || { echo "FAIL: dump input: time axis or match"; fail=1; }
 [ $fail = 0 ] && echo "compare_end_to_end: OK"
 exit $fail

@@ -25,6 +25,20 @@ phi = f["observables/packing_fraction/value"][:]
 assert np.all((phi > 0.3) & (phi < 0.75)), phi
 PY
 grep -q "particle-steps/s" run.log || fail "no progress line"
+# Interrupt (real SIGINT through the handler, raised after 1 period) + resume == uninterrupted, bit for bit.
+rm -f int.h5 int.h5.ckpt
+GX_DEMSIM_SIGINT_AFTER_PERIODS=1 "$BIN/demsim" run "${SMALL[@]}" -o int.h5 2> int.log; rc=$?
+[ $rc -eq 130 ] || { cat int.log; fail "interrupted run: want exit 130, got $rc"; }
+/usr/bin/python3 -c "import h5py; f=h5py.File('int.h5','r'); n=f['particles/all/position/value'].shape[0]; assert n >= 1, n" \
+  || fail "interrupted run left an unreadable sim.h5"
+"$BIN/demsim" resume int.h5.ckpt 2> resume.log || { cat resume.log; fail "resume"; }
+/usr/bin/python3 - <<'PY' || fail "resumed run differs from the uninterrupted one"
+import h5py, numpy as np
+a = h5py.File("small.h5", "r")["particles/all/position/value"][:]
+b = h5py.File("int.h5", "r")["particles/all/position/value"][:]
+assert a.shape == b.shape, (a.shape, b.shape)
+assert np.array_equal(a, b), np.abs(a - b).max()
+PY
 # TOML protocol file
 cat > p.toml <<'TOML'
 preset = "D30"

@@ -20,3 +20,13 @@ ok = m["recall"] >= 0.99 and m["precision"] >= 0.99 and m["rms_bulk"] <= 0.1 and
 sys.exit(0 if ok else 1)
 PY
 echo "seg_roundtrip: ok"
+# Slabs: two --slab runs merged, and the in-process slab loop, give the same beads.
+"$BIN/xct2centroids" "$S/scan.tif" -o "$S/s0.h5" --slab 0/2 -q > /dev/null
+"$BIN/xct2centroids" "$S/scan.tif" -o "$S/s1.h5" --slab 1/2 -q > /dev/null
+"$BIN/xct2centroids" merge "$S/s0.h5" "$S/s1.h5" -o "$S/merged.h5" --csv "$S/merged.csv" > /dev/null
+"$BIN/xct2centroids" "$S/scan.tif" -o "$S/slabs.h5" --csv "$S/slabs.csv" --slab-height 40 -q > /dev/null
+for f in merged slabs; do
+  /usr/bin/python3 "$(dirname "$0")/../../bench/seg_match.py" "$S/scan.truth.csv" "$S/$f.csv" $dims --json > "$S/$f.json"
+  /usr/bin/python3 -c 'import json,sys; m=json.load(open(sys.argv[1])); print(sys.argv[1], m["recall"], m["precision"], m["rms_bulk"]); sys.exit(0 if m["recall"] >= 0.99 and m["precision"] >= 0.99 and m["rms_bulk"] <= 0.1 else 1)' "$S/$f.json"
+done
+echo "seg_roundtrip: slabs ok"

@@ -231,6 +231,12 @@ TEST(ExtXyz, NChangingBetweenFrames) {
   expect_input_error([&] { gx::read_extxyz(path); }, path, "N must not change");
 }
 
+TEST(ExtXyz, PropertiesChangingBetweenFrames) {
+  ScratchDir dir;
+  auto path = dir.write("p.xyz", "1\ndiameter=1\nP 0 0 0\n1\nProperties=species:S:1:pos:R:3:q6:R:1 diameter=1\nP 0 0 0 0.5\n");
+  expect_input_error([&] { gx::read_extxyz(path); }, path, "frame 1 (line 4): the Properties columns differ");
+}
+
 TEST(ExtXyz, MissingFile) {
   ScratchDir dir;
   expect_input_error([&] { gx::read_extxyz(dir.file("none.xyz")); }, dir.file("none.xyz"), "cannot open");

@@ -260,11 +260,12 @@ TEST_F(H5mdTest, RoundTripPeriodicBoxAndEmptyMaps) {
 }
 
 TEST_F(H5mdTest, ManyLongParametersRoundTrip) {
-  // More attribute data than fits an HDF5 object header (64 KiB): needs dense attribute storage.
+  // Thousands of run parameters (more attribute data than one 64 KiB object-header chunk),
+  // long UTF-8 values and an empty one.
   gx::Trajectory tr = make_trajectory(3, 1, false);
-  for (int i = 0; i < 400; ++i)
+  for (int i = 0; i < 3000; ++i)
     tr.parameters["section" + std::to_string(i % 7) + ".key_" + std::to_string(i)] =
-        std::string(300, static_cast<char>('a' + i % 26)) + " \xC3\xA9\xE2\x84\xAB";  // UTF-8 text
+        std::string(i % 10 ? 5 : 300, static_cast<char>('a' + i % 26)) + " \xC3\xA9\xE2\x84\xAB";  // UTF-8 text
   tr.parameters["empty.value"] = "";
   const std::string p = file("params.h5");
   gx::write_h5md(p, tr);

@@ -130,20 +130,23 @@ void NeighbourList::compute(const Vec3List& positions, const Container& containe
 
   // Cell of every particle; counting sort into SoA arrays (spatial locality).
   std::vector<int32_t> cell_of(n);
-  std::vector<double> u[3];  // coordinate relative to the grid origin (periodic: wrapped into [0, L))
-  for (int a = 0; a < 3; ++a) u[a].resize(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    int c[3];
+  // Coordinate relative to the grid origin (periodic: wrapped into [0, L)) and cell indices.
+  const auto locate = [&](const Vec3& r, double* uo, int* c) {
     for (int a = 0; a < 3; ++a) {
-      double v = positions[i][a] - origin[a];
+      double v = r[a] - origin[a];
       if (per_.periodic[a]) {
         v -= ext[a] * std::floor(v * inv_edge[a]);
         if (v >= ext[a] || v < 0) v = 0;  // rounding at the upper edge
       }
-      u[a][i] = v;
+      uo[a] = v;
       c[a] = std::clamp(static_cast<int>(v / h[a]), 0, nc[a] - 1);
     }
+  };
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    int c[3];
+    double uo[3];
+    locate(positions[i], uo, c);
     cell_of[i] = static_cast<int32_t>((static_cast<std::size_t>(c[2]) * nc[1] + c[1]) * nc[0] + c[0]);
   }
   std::vector<int64_t> start(ncell + 1, 0);
@@ -155,13 +158,23 @@ void NeighbourList::compute(const Vec3List& positions, const Container& containe
     for (std::size_t i = 0; i < n; ++i) order[fill[cell_of[i]]++] = static_cast<int32_t>(i);
   }
   // Raw coordinates in sorted order: bonds are computed exactly as the oracle computes them.
+  // Grid coordinates and cell in sorted order too (recomputed by the same function, so equal):
+  // the search loop reads nothing at the random original index except its output row.
   std::vector<double> sx(n), sy(n), sz(n);
+  std::vector<double> u[3];
+  for (int a = 0; a < 3; ++a) u[a].resize(n);
+  std::vector<int32_t> scell(n);
 #pragma omp parallel for schedule(static)
   for (std::size_t p = 0; p < n; ++p) {
     const auto& r = positions[order[p]];
     sx[p] = r[0];
     sy[p] = r[1];
     sz[p] = r[2];
+    int c[3];
+    double uo[3];
+    locate(r, uo, c);
+    for (int a = 0; a < 3; ++a) u[a][p] = uo[a];
+    scell[p] = static_cast<int32_t>((static_cast<std::size_t>(c[2]) * nc[1] + c[1]) * nc[0] + c[0]);
   }
 
   ids_.assign(n * k, -1);
@@ -188,14 +201,15 @@ void NeighbourList::compute(const Vec3List& positions, const Container& containe
     std::vector<int32_t> bi(k);
     std::vector<std::pair<double, int32_t>> cand;
     cand.resize(256);
+    double guess = 0;  // k-th squared distance of this thread's previous fast-path particle
 #pragma omp for schedule(static)
     for (std::size_t p = 0; p < n; ++p) {
       const int32_t self = order[p];
       const double xi = sx[p], yi = sy[p], zi = sz[p];
-      const int32_t cid = cell_of[self];
+      const int32_t cid = scell[p];
       const int c[3] = {static_cast<int>(cid % nc[0]), static_cast<int>((cid / nc[0]) % nc[1]),
                         static_cast<int>(cid / (static_cast<int64_t>(nc[0]) * nc[1]))};
-      const double ui[3] = {u[0][self], u[1][self], u[2][self]};
+      const double ui[3] = {u[0][p], u[1][p], u[2][p]};
       // Fast path (most particles): gather the 3x3x3 block of cells (each x-row of 3 cells is one
       // contiguous range of the sorted arrays), compute all squared distances without branches,
       // select the k smallest by (d2, index), and accept them when the k-th distance is below
@@ -210,7 +224,7 @@ void NeighbourList::compute(const Vec3List& positions, const Container& containe
         }
         const int x0 = std::max(c[0] - 1, 0), x1 = std::min(c[0] + 1, nc[0] - 1);
         int64_t rb[9], re[9];
-        int nr = 0;
+        int nr = 0, centre = 0;
         std::size_t total = 0;
         for (int oz = -1; oz <= 1; ++oz) {
           int cz = c[2] + oz;
@@ -225,6 +239,7 @@ void NeighbourList::compute(const Vec3List& positions, const Container& containe
               cy = cy < 0 ? cy + nc[1] : cy - nc[1];
             }
             const std::size_t row = (static_cast<std::size_t>(cz) * nc[1] + cy) * nc[0];
+            if (oz == 0 && oy == 0) centre = nr;
             rb[nr] = start[row + x0];
             re[nr] = start[row + x1 + 1];
             total += static_cast<std::size_t>(re[nr] - rb[nr]);
@@ -236,23 +251,41 @@ void NeighbourList::compute(const Vec3List& positions, const Container& containe
         const double bnd = bound - margin;
         if (bnd > 0 && total >= static_cast<std::size_t>(k)) {
           if (cand.size() < total) cand.resize(2 * total);
+          // Candidates strictly below a radius g <= the certainty radius: when at least k are
+          // found, the k best of all particles are among them (everything else has d2 >= g).
+          // g is first guessed from the previous particle's k-th distance (spatially sorted, so
+          // similar; 1.44 = 1.2^2 slack), which keeps far fewer candidates for the insertion;
+          // too small a guess just repeats the gather at the certainty radius. The result does
+          // not depend on the guess.
           const double thr = bnd * bnd;
-          std::size_t m = 0;
-          for (int r = 0; r < nr; ++r)
-            for (int64_t q = rb[r]; q < re[r]; ++q) {
-              double dx = sx[q] - xi, dy = sy[q] - yi, dz = sz[q] - zi;
-              if (px) dx -= Lx * std::nearbyint(dx * ilx);
-              if (py) dy -= Ly * std::nearbyint(dy * ily);
-              if (pz) dz -= Lz * std::nearbyint(dz * ilz);
-              const double d2 = dx * dx + dy * dy + dz * dz;
-              const int32_t j = order[q];
-              cand[m].first = d2;
-              cand[m].second = j;
-              m += (j != self) & (d2 < thr);
+          const auto gather = [&](double g) {
+            std::size_t m = 0;
+            // The centre row first: its near candidates fill the k-best list early, so that most
+            // later ones are rejected by one comparison. The k best under the strict (d2, index)
+            // order do not depend on the insertion order.
+            for (int rr = 0; rr < nr; ++rr) {
+              const int r = rr == 0 ? centre : (rr <= centre ? rr - 1 : rr);
+              for (int64_t q = rb[r]; q < re[r]; ++q) {
+                double dx = sx[q] - xi, dy = sy[q] - yi, dz = sz[q] - zi;
+                if (px) dx -= Lx * std::nearbyint(dx * ilx);
+                if (py) dy -= Ly * std::nearbyint(dy * ily);
+                if (pz) dz -= Lz * std::nearbyint(dz * ilz);
+                const double d2 = dx * dx + dy * dy + dz * dz;
+                const int32_t j = order[q];
+                cand[m].first = d2;
+                cand[m].second = j;
+                m += (j != self) & (d2 < g);
+              }
             }
+            return m;
+          };
+          const double g = guess > 0 && guess * 1.44 < thr ? guess * 1.44 : thr;
+          std::size_t m = gather(g);
+          if (m < static_cast<std::size_t>(k) && g < thr) m = gather(thr);
           if (m >= static_cast<std::size_t>(k)) {
             int cnt = 0;
             for (std::size_t t = 0; t < m; ++t) insert(cand[t].first, cand[t].second, k, cnt, bd.data(), bi.data());
+            guess = bd[k - 1];
             int32_t* out = ids_.data() + static_cast<std::size_t>(self) * k;
             double* outd = dist2_.data() + static_cast<std::size_t>(self) * k;
             for (int t = 0; t < k; ++t) {

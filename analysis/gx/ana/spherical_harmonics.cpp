@@ -54,9 +54,47 @@ void SphericalHarmonics::evaluate(double x, double y, double z, double* re, doub
   }
 }
 
+namespace {
+// Compile-time degree: the same recurrence, fully unrolled by the compiler (the l <= 8 case of
+// every Steinhardt computation of the paper).
+template <int L>
+void accumulate_fixed(const double* a, const double* b, const double* diag, const double* sub, double x, double y,
+                      double z, double* rs, double* is, const unsigned char* want) {
+  double col[L + 1];
+  double pmm = 0.28209479177387814347;
+  double cr = 1.0, ci = 0.0;
+  for (int m = 0; m <= L; ++m) {
+    if (m > 0) {
+      pmm *= diag[m];
+      const double t = cr * x - ci * y;
+      ci = cr * y + ci * x;
+      cr = t;
+    }
+    col[m] = pmm;
+    if (m + 1 <= L) col[m + 1] = sub[m] * z * pmm;
+    for (int l = m + 2; l <= L; ++l) {
+      const int id = l * (l + 1) / 2 + m;
+      col[l] = a[id] * (z * col[l - 1] - b[id] * col[l - 2]);
+    }
+    for (int l = m; l <= L; ++l) {
+      if (want && !want[l]) continue;
+      const int id = l * (l + 1) / 2 + m;
+      rs[id] += col[l] * cr;
+      is[id] += col[l] * ci;
+    }
+  }
+}
+}  // namespace
+
 void SphericalHarmonics::accumulate(double x, double y, double z, double* rs, double* is,
                                     const unsigned char* want) const {
   const int L = lmax_;
+  switch (L) {
+    case 4: return accumulate_fixed<4>(a_.data(), b_.data(), diag_.data(), sub_.data(), x, y, z, rs, is, want);
+    case 6: return accumulate_fixed<6>(a_.data(), b_.data(), diag_.data(), sub_.data(), x, y, z, rs, is, want);
+    case 8: return accumulate_fixed<8>(a_.data(), b_.data(), diag_.data(), sub_.data(), x, y, z, rs, is, want);
+    default: break;
+  }
   double col[201];  // Pbar_l^m for the current m, l = m..L
   double pmm = 0.28209479177387814347;
   double cr = 1.0, ci = 0.0;
@@ -80,6 +118,41 @@ void SphericalHarmonics::accumulate(double x, double y, double z, double* rs, do
       is[id] += col[l] * ci;
     }
   }
+}
+
+namespace {
+// Coefficients of Pbar_l^m(z) = z^((l-m)%2) sum_j c[j] (z^2)^j (see the header).
+void legendre_coefficients(int l, int m, double* c) {
+  // P_l(z) = 2^-l sum_k (-1)^k C(l,k) C(2l-2k,l) z^(l-2k) (Rodrigues' formula expanded).
+  const auto binom = [](int a, int b) {
+    long double r = 1;
+    for (int t = 1; t <= b; ++t) r = r * (a - b + t) / t;
+    return r;
+  };
+  const auto fact = [](int a) {
+    long double r = 1;
+    for (int t = 2; t <= a; ++t) r *= t;
+    return r;
+  };
+  const long double pi = 3.141592653589793238462643383279502884L;
+  long double norm = std::sqrt((2.0L * l + 1.0L) / (4.0L * pi) * fact(l - m) / fact(l + m));
+  if (m % 2) norm = -norm;
+  const int nj = (l - m) / 2 + 1;
+  for (int j = 0; j < nj; ++j) c[j] = 0.0;
+  for (int k = 0; 2 * k <= l; ++k) {
+    const int p = l - 2 * k;  // power of z in P_l
+    if (p < m) continue;
+    long double a = ((k % 2) ? -1.0L : 1.0L) * binom(l, k) * binom(2 * l - 2 * k, l) / std::pow(2.0L, l);
+    a *= fact(p) / fact(p - m);  // d^m/dz^m z^p
+    const int j = (p - m) / 2;   // z^(p-m) = z^((l-m)%2) (z^2)^j
+    c[j] = static_cast<double>(a * norm);
+  }
+}
+}  // namespace
+
+SphericalHarmonics46::SphericalHarmonics46() {
+  for (int m = 0; m <= 4; ++m) legendre_coefficients(4, m, c4_[m]);
+  for (int m = 0; m <= 6; ++m) legendre_coefficients(6, m, c6_[m]);
 }
 
 std::complex<double> spherical_harmonic(int l, int m, const Vec3& v) {

@@ -39,6 +39,57 @@ class SphericalHarmonics {
   std::vector<double> sub_;     // Pbar_{m+1}^m factor: sqrt(2m+3)
 };
 
+// Y_4^m and Y_6^m (m >= 0) only, the degrees of every per-particle metric of the paper, from
+// hard-coded polynomial forms: Y_l^m = Pbar_l^m(z) (x + i y)^m with
+// Pbar_l^m(z) = (-1)^m sqrt((2l+1)/(4 pi) (l-m)!/(l+m)!) d^m P_l(z)/dz^m, a polynomial of parity
+// l-m, stored as z^((l-m)%2) times a polynomial in z^2. Coefficients are exact rationals times the
+// normalisation, computed once in long double. Same function as SphericalHarmonics (differs by
+// rounding only, ~1e-16) at about a third of its cost: no l = 0..3 or odd-l columns.
+class SphericalHarmonics46 {
+ public:
+  SphericalHarmonics46();
+  // Adds Y_4^m to r4[m], i4[m] (m = 0..4) when do4, and Y_6^m to r6[m], i6[m] (m = 0..6) when
+  // do6. (x, y, z) must be a unit vector.
+  inline void accumulate(double x, double y, double z, bool do4, double* r4, double* i4, bool do6, double* r6,
+                         double* i6) const {
+    double cr[7], ci[7];  // (x + i y)^m
+    cr[0] = 1.0;
+    ci[0] = 0.0;
+    cr[1] = x;
+    ci[1] = y;
+    for (int m = 2; m <= 6; ++m) {
+      cr[m] = cr[m - 1] * x - ci[m - 1] * y;
+      ci[m] = cr[m - 1] * y + ci[m - 1] * x;
+    }
+    const double z2 = z * z;
+    if (do4) {
+      const double p[5] = {c4_[0][0] + z2 * (c4_[0][1] + z2 * c4_[0][2]), z * (c4_[1][0] + z2 * c4_[1][1]),
+                           c4_[2][0] + z2 * c4_[2][1], z * c4_[3][0], c4_[4][0]};
+      for (int m = 0; m <= 4; ++m) {
+        r4[m] += p[m] * cr[m];
+        i4[m] += p[m] * ci[m];
+      }
+    }
+    if (do6) {
+      const double p[7] = {c6_[0][0] + z2 * (c6_[0][1] + z2 * (c6_[0][2] + z2 * c6_[0][3])),
+                           z * (c6_[1][0] + z2 * (c6_[1][1] + z2 * c6_[1][2])),
+                           c6_[2][0] + z2 * (c6_[2][1] + z2 * c6_[2][2]),
+                           z * (c6_[3][0] + z2 * c6_[3][1]),
+                           c6_[4][0] + z2 * c6_[4][1],
+                           z * c6_[5][0],
+                           c6_[6][0]};
+      for (int m = 0; m <= 6; ++m) {
+        r6[m] += p[m] * cr[m];
+        i6[m] += p[m] * ci[m];
+      }
+    }
+  }
+
+ private:
+  double c4_[5][3] = {};  // c4_[m][j]: coefficient of z^((4-m)%2) (z^2)^j in Pbar_4^m
+  double c6_[7][4] = {};
+};
+
 // Convenience: Y_l^m (any -l <= m <= l) of the direction of v (v != 0; normalised here).
 std::complex<double> spherical_harmonic(int l, int m, const Vec3& v);
 

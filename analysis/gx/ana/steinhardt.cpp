@@ -70,6 +70,11 @@ void Steinhardt::compute(const NeighbourList& nl, const Vec3List& positions, con
   const SphericalHarmonics sh(lmax);
   std::vector<unsigned char> want(lmax + 1, 0);
   for (int l : ls_) want[l] = 1;
+  // Degrees 4 and 6 only (every metric of the paper): the hard-coded polynomial forms.
+  const bool fast46 = std::all_of(ls_.begin(), ls_.end(), [](int l) { return l == 4 || l == 6; });
+  const bool do4 = fast46 && want.size() > 4 && want[4], do6 = fast46 && want.size() > 6 && want[6];
+  const SphericalHarmonics46 sh46;
+  const std::size_t i4 = SphericalHarmonics::index(4, 0), i6 = SphericalHarmonics::index(6, 0);
   // W-hat numerator terms. For even l, (l l l; m1 m2 m3) is symmetric under column permutations
   // and Re(q_m1 q_m2 q_m3) is too, so only sorted m1 <= m2 <= m3 are kept, weighted by their
   // number of distinct permutations (exact small integers: same value as the full sum up to
@@ -108,7 +113,7 @@ void Steinhardt::compute(const NeighbourList& nl, const Vec3List& positions, con
 #pragma omp parallel
   {
     const std::size_t nc = sh.count();
-    std::vector<double> ar(nc), ai(nc);
+    std::vector<double> ar(std::max<std::size_t>(nc, 28)), ai(std::max<std::size_t>(nc, 28));  // >= l = 6 layout (fast path)
     std::vector<double> fr(2 * lmax + 1), fi(2 * lmax + 1);  // q_lm for m = -l..l
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
@@ -128,7 +133,11 @@ void Steinhardt::compute(const NeighbourList& nl, const Vec3List& positions, con
           continue;
         }
         const double inv = 1.0 / std::sqrt(r2);
-        sh.accumulate(d[0] * inv, d[1] * inv, d[2] * inv, ar.data(), ai.data(), want.data());
+        if (fast46)
+          sh46.accumulate(d[0] * inv, d[1] * inv, d[2] * inv, do4, ar.data() + i4, ai.data() + i4, do6,
+                          ar.data() + i6, ai.data() + i6);
+        else
+          sh.accumulate(d[0] * inv, d[1] * inv, d[2] * inv, ar.data(), ai.data(), want.data());
       }
       for (int s = 0; s < nl_count; ++s) {
         const int l = ls_[s];

@@ -266,6 +266,8 @@ double ConvexCell::face_distance(int f) const {
 // the cell with the face-list ConvexCell.
 namespace {
 
+constexpr int kNext3[3] = {1, 2, 0};
+
 class DualCell {
  public:
   void init_box(const Vec3& lo, const Vec3& hi, const std::array<int64_t, 6>& labels, double eps) {
@@ -327,24 +329,22 @@ class DualCell {
     double bound = -h;
     for (int a = 0; a < 3; ++a) bound += std::max(n[a] * bmin_[a], n[a] * bmax_[a]);
     if (bound <= e) return false;
+    // One pass: signed distances and the removed set. Most planes that get here do cut.
     ++stamp_;
     removed_.clear();
     bool any_kept = false;
-    double kept_r2 = 0;
-    Vec3 kmin = Vec3::Constant(std::numeric_limits<double>::infinity()), kmax = -kmin;
+    double removed_r2 = 0;  // largest |v|^2 among removed vertices
     const int nt = static_cast<int>(tris_.size());
     for (int t = 0; t < nt; ++t) {
       Tri& tr = tris_[t];
       if (!tr.alive) continue;
-      tr.s = n.dot(tr.v) - h;
+      tr.s = n.x() * tr.v.x() + n.y() * tr.v.y() + n.z() * tr.v.z() - h;
       if (tr.s > e) {
         tr.rm = stamp_;
         removed_.push_back(t);
+        removed_r2 = std::max(removed_r2, tr.v.squaredNorm());
       } else {
         any_kept = true;
-        kept_r2 = std::max(kept_r2, tr.v.squaredNorm());
-        kmin = kmin.cwiseMin(tr.v);
-        kmax = kmax.cwiseMax(tr.v);
       }
     }
     if (removed_.empty()) return false;
@@ -376,8 +376,8 @@ class DualCell {
       pstamp_[a] = stamp_;
       cyc_.push_back({t, i});
       // Next boundary edge starts at b = p[i+1]: rotate around b through removed triangles.
-      const int b = tr.p[(i + 1) % 3];
-      int ct = t, cj = (i + 1) % 3;
+      const int b = tr.p[kNext3[i]];
+      int ct = t, cj = kNext3[i];
       while (true) {
         if (++steps > limit) return fail();
         const int u = tris_[ct].nb[cj];
@@ -407,48 +407,46 @@ class DualCell {
       const Tri& ut = tris_[u];
       double lam = ut.s / (ut.s - tr.s);
       lam = std::clamp(lam, 0.0, 1.0);
-      Tri nt2;
+      Tri& nt2 = newt_[k];
       nt2.p[0] = tr.p[ie];
-      nt2.p[1] = tr.p[(ie + 1) % 3];
+      nt2.p[1] = tr.p[kNext3[ie]];
       nt2.p[2] = P;
       nt2.nb[0] = u;
       nt2.v = ut.v + lam * (tr.v - ut.v);
       nt2.rm = -1;
-      newt_[k] = nt2;
       oldt_[k] = cyc_[k].first;
     }
     for (int r : removed_) {
       tris_[r].alive = false;
       free_.push_back(r);
     }
-    for (int k = 0; k < np; ++k) {
-      if (!free_.empty()) {
+    {
+      const int reuse = std::min<int>(np, static_cast<int>(free_.size()));
+      for (int k = 0; k < reuse; ++k) {
         idx_[k] = free_.back();
         free_.pop_back();
-      } else {
-        idx_[k] = static_cast<int>(tris_.size());
-        tris_.emplace_back();
+      }
+      if (reuse < np) {
+        const int base = static_cast<int>(tris_.size());
+        tris_.resize(base + (np - reuse));
+        for (int k = reuse; k < np; ++k) idx_[k] = base + (k - reuse);
       }
     }
     for (int k = 0; k < np; ++k) {
       Tri& nt2 = newt_[k];
-      nt2.nb[1] = idx_[(k + 1) % np];
-      nt2.nb[2] = idx_[(k + np - 1) % np];
+      nt2.nb[1] = idx_[k + 1 < np ? k + 1 : 0];
+      nt2.nb[2] = idx_[k > 0 ? k - 1 : np - 1];
       nt2.alive = true;
       // The kept neighbour holds the twin edge (p[1] -> p[0]).
       Tri& u = tris_[nt2.nb[0]];
       for (int j = 0; j < 3; ++j)
-        if (u.p[j] == nt2.p[1] && u.p[(j + 1) % 3] == nt2.p[0]) u.nb[j] = idx_[k];
+        if (u.p[j] == nt2.p[1] && u.p[kNext3[j]] == nt2.p[0]) u.nb[j] = idx_[k];
     }
-    for (int k = 0; k < np; ++k) {
-      tris_[idx_[k]] = newt_[k];
-      kept_r2 = std::max(kept_r2, newt_[k].v.squaredNorm());
-      kmin = kmin.cwiseMin(newt_[k].v);
-      kmax = kmax.cwiseMax(newt_[k].v);
-    }
-    max_r2_ = kept_r2;
-    bmin_ = kmin;
-    bmax_ = kmax;
+    for (int k = 0; k < np; ++k) tris_[idx_[k]] = newt_[k];
+    // New vertices lie on edges of the old cell, inside its bounding sphere and box: those stay
+    // valid bounds. Recompute them only when the farthest vertex went (its |v|^2 is bitwise the
+    // one max_r2_ was taken from), so the 2 R_max stopping test stays tight.
+    if (removed_r2 >= max_r2_) update_radius();
     return true;
   }
 
@@ -730,28 +728,48 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
         offsets.push_back(o);
       }
   std::stable_sort(offsets.begin(), offsets.end(), [](const Offset& a, const Offset& b) { return a.c2 < b.c2; });
-  // Candidates of one block offset (periodic images by shift) closer than sqrt(lim2).
-  auto gather = [&](const Offset& o, const Vec3& x, const int* bc, int64_t q, double lim2,
-                    std::vector<Candidate>& out) {
-    int cb[3];
-    Vec3 shift = Vec3::Zero();
-    double bd2 = 0;
-    for (int a = 0; a < 3; ++a) {
-      int c = bc[a] + o.d[a];
-      if (per[a]) {
-        const int w = (c >= 0) ? c / nb[a] : -((-c + nb[a] - 1) / nb[a]);
-        c -= w * nb[a];
-        shift[a] = w * ext[a];
-      } else if (c < 0 || c >= nb[a]) {
-        return;
+  // Per-cell table of the block offsets -kOrderedShells..kOrderedShells on each axis: block
+  // coordinate (-1: outside a wall), periodic image shift and squared gap from the centre to the
+  // block slab, so that one block's distance bound is three look-ups.
+  constexpr int kSpan = 2 * kOrderedShells + 1;
+  struct AxisTable {
+    int c[3][kSpan];
+    double shift[3][kSpan];
+    double g2[3][kSpan];
+  };
+  auto make_table = [&](const Vec3& x, const int* bc, AxisTable& tb) {
+    for (int a = 0; a < 3; ++a)
+      for (int d = -kOrderedShells; d <= kOrderedShells; ++d) {
+        const int k = d + kOrderedShells;
+        int c = bc[a] + d;
+        double sh = 0;
+        if (per[a]) {
+          const int w = (c >= 0) ? c / nb[a] : -((-c + nb[a] - 1) / nb[a]);
+          c -= w * nb[a];
+          sh = w * ext[a];
+        } else if (c < 0 || c >= nb[a]) {
+          c = -1;
+        }
+        tb.c[a][k] = c;
+        tb.shift[a][k] = sh;
+        double g = 0;
+        if (c >= 0) {
+          const double blo = dlo[a] + c * hblk[a] + sh;
+          g = std::max({0.0, blo - x[a], x[a] - blo - hblk[a]});
+        }
+        tb.g2[a][k] = g * g;
       }
-      cb[a] = c;
-      const double blo = dlo[a] + c * hblk[a] + shift[a];
-      const double g = std::max({0.0, blo - x[a], x[a] - blo - hblk[a]});
-      bd2 += g * g;
-    }
+  };
+  // Candidates of one block offset (periodic images by shift) closer than sqrt(lim2).
+  auto gather = [&](const Offset& o, const AxisTable& tb, const Vec3& x, int64_t q, double lim2,
+                    std::vector<Candidate>& out) {
+    const int kx = o.d[0] + kOrderedShells, ky = o.d[1] + kOrderedShells, kz = o.d[2] + kOrderedShells;
+    const int cx = tb.c[0][kx], cy = tb.c[1][ky], cz = tb.c[2][kz];
+    if ((cx | cy | cz) < 0) return;
+    const double bd2 = tb.g2[0][kx] + tb.g2[1][ky] + tb.g2[2][kz];
     if (bd2 >= lim2) return;
-    const int64_t b = cb[0] + nb[0] * (cb[1] + static_cast<int64_t>(nb[1]) * cb[2]);
+    const int64_t b = cx + nb[0] * (cy + static_cast<int64_t>(nb[1]) * cz);
+    const Vec3 shift(tb.shift[0][kx], tb.shift[1][ky], tb.shift[2][kz]);
     const bool self_image = shift.isZero();
     for (int64_t m = bstart[b]; m < bstart[b + 1]; ++m) {
       if (m == q && self_image) continue;
@@ -823,7 +841,9 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
       bool done = false;
       cands.clear();
       std::size_t m0 = 0;
-      for (; m0 < offsets.size() && offsets[m0].c2 == 0; ++m0) gather(offsets[m0], x, bc, q, 4.0 * cell.max_radius2(), cands);
+      AxisTable tb;
+      make_table(x, bc, tb);
+      for (; m0 < offsets.size() && offsets[m0].c2 == 0; ++m0) gather(offsets[m0], tb, x, q, 4.0 * cell.max_radius2(), cands);
       clip_sorted(cell, cands);
       for (std::size_t m = m0; m < offsets.size() && !cell.empty() && !cell.failed(); ++m) {
         if (offsets[m].c2 >= 4.0 * cell.max_radius2()) {
@@ -831,7 +851,7 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
           break;
         }
         cands.clear();
-        gather(offsets[m], x, bc, q, 4.0 * cell.max_radius2(), cands);
+        gather(offsets[m], tb, x, q, 4.0 * cell.max_radius2(), cands);
         for (const auto& c : cands) {
           if (c.d2 >= 4.0 * cell.max_radius2()) continue;
           if (c.d2 == 0) {

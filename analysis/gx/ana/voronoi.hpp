@@ -12,9 +12,10 @@
 // cubic) give exact cells.
 // CGAL's Delaunay triangulation is not used: the cell list gives the same neighbour candidates
 // with no triangulation to build and store, and the walls need the clipper anyway.
-// Speed (bench/bench_voronoi.cpp, bench/voronoi_vs_voropp.sh): one thread ~1.4x voro++ 0.4.6 on
-// dense random packings; cells are independent, so it scales with the OpenMP threads. Memory is
-// linear in N (positions sorted by block, ~N/3 blocks, per-thread scratch only).
+// Speed (bench/bench_voronoi.cpp, bench/voronoi_vs_voropp.sh): one thread ~1.6x voro++ 0.4.6 on
+// dense random packings (1e5 points, user CPU; ~0.75x its instruction count under callgrind);
+// cells are independent, so it scales with the OpenMP threads. Memory is linear in N (positions
+// sorted by block, ~N/3 blocks, per-thread scratch only).
 //
 // Boundaries (container frame: axis z, origin at the bottom-plate centre):
 // - cylinder: bottom plate z = 0; cylindrical wall approximated by tangent planes of a regular

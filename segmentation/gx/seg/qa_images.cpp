@@ -74,6 +74,7 @@ std::vector<std::string> write_qa_images(const std::string& folder, const Volume
       const Vec3 a = cf.axis_point + cf.axis_dir * (zf / cf.axis_dir.z());
       cv::circle(img, P(a.x(), a.y()), int(std::lround(cf.r_inner * s)), {255, 255, 0}, 1, cv::LINE_AA);
     }
+    if (axis != 2) cv::flip(img, img, 0);  // vertical sections: z (the container axis) points up
     char label[128];
     std::snprintf(label, sizeof label, "%s=%d  voxel %.4g %s", axis == 2 ? "z" : axis == 1 ? "y" : "x", axis == 2 ? pos + v.z0 : pos, vs, unit.c_str());
     cv::putText(img, label, {5, 15}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 255, 255}, 1, cv::LINE_AA);

@@ -3,7 +3,7 @@
 // centre), colour-coded by flag (green: interior, red: cut, blue: wall, yellow: bottom, magenta:
 // wall+bottom), the fitted container wall in cyan; plus a histogram of the fitted diameters.
 // Files: xy_zNNNN.png (the central and four more z slices), xz_central.png, yz_central.png,
-// diameter_histogram.png. Grey values are stretched between the 0.5 and 99.5 percentiles.
+// diameter_histogram.png (vertical sections drawn with z up). Grey values are stretched between the 0.5 and 99.5 percentiles.
 #pragma once
 #include <string>
 #include <vector>

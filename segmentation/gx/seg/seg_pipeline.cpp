@@ -16,9 +16,10 @@
 namespace gx::seg {
 namespace {
 
+std::chrono::steady_clock::time_point g_t0 = std::chrono::steady_clock::now();
 void progress(bool on, const char* fmt, double a = 0, double b = 0, double c = 0) {
   if (!on) return;
-  std::fprintf(stderr, "xct2centroids: ");
+  std::fprintf(stderr, "xct2centroids: [%6.1f s] ", std::chrono::duration<double>(std::chrono::steady_clock::now() - g_t0).count());
   std::fprintf(stderr, fmt, a, b, c);
   std::fprintf(stderr, "\n");
 }
@@ -116,6 +117,7 @@ Vec3 to_container_frame(const ContainerFit& c, const Vec3& p) {
 
 void SegPipeline::compute(const Volume& v) {
   const auto t0 = std::chrono::steady_clock::now();
+  g_t0 = t0;
   if (v.nx < 4 || v.ny < 4 || v.nz < 2) throw InputError(v.source, "volume too small (" + std::to_string(v.nx) + "x" + std::to_string(v.ny) + "x" + std::to_string(v.nz) + ")");
   const int nx = v.nx, ny = v.ny, nz = v.nz;
   const std::size_t plane = std::size_t(nx) * ny;
@@ -271,10 +273,12 @@ void SegPipeline::compute(const Volume& v) {
         progress(vb, "container wall: inner radius %.2f voxels, thickness %.2f, centre-line fit rms %.3f",
                  cf.r_inner, cf.r_outer - cf.r_inner, rms);
         // Plate: slices at the bottom whose fraction of foreground inside the wall is ~1.
-        std::vector<double> frac(nz, 0.0);
+        std::vector<double> frac(nz, 0.0), gmean(nz, 0.0), gpore(nz, 0.0);
         for (int k = 0; k < nz; ++k) {
           const Vec3 a = cf.axis_point + cf.axis_dir * ((k + v.z0) / cf.axis_dir.z());
           long cnt = 0, tot = 0;
+          double gsum = 0, psum = 0;
+          long pn = 0;
           const double lim = (cf.r_inner - 2) * (cf.r_inner - 2);
           for (int j = 0; j < ny; ++j)
             for (int i = 0; i < nx; ++i) {
@@ -282,16 +286,35 @@ void SegPipeline::compute(const Volume& v) {
               if (dx * dx + dy * dy < lim && fov[std::size_t(j) * nx + i]) {
                 ++tot;
                 cnt += mask[k * plane + std::size_t(j) * nx + i];
+                gsum += v.data[k * plane + std::size_t(j) * nx + i];
+                if (!mask[k * plane + std::size_t(j) * nx + i]) { psum += v.data[k * plane + std::size_t(j) * nx + i]; ++pn; }
               }
             }
           frac[k] = tot ? double(cnt) / tot : 0.0;
+          gmean[k] = tot ? gsum / tot : 0.0;
+          gpore[k] = pn ? psum / pn : 0.0;
         }
         int k = 0;
         while (k < nz && frac[k] < 0.9 && k < nz / 4) ++k;  // air below the plate
         if (k < nz / 4 && frac[k] >= 0.9) {
           while (k + 1 < nz && frac[k + 1] >= 0.5) ++k;
           if (k + 1 < nz) {
-            const double zt = k + (frac[k] - 0.5) / std::max(1e-6, frac[k] - frac[k + 1]);
+            double zt = k + (frac[k] - 0.5) / std::max(1e-6, frac[k] - frac[k + 1]);
+            // Refine on the mean grey value: the beads resting on the plate raise the foreground
+            // fraction above it, but touch it only at points, so just above the face the profile
+            // is the plate edge blurred into pore: it crosses half-way between the plate level
+            // (median over the plate body) and the pore level (pore voxels of the slices above) at
+            // the face itself (the blur is symmetric).
+            int kb0 = k;
+            while (kb0 > 0 && frac[kb0 - 1] >= 0.9) --kb0;
+            std::vector<double> body, pore;
+            for (int q = kb0 + 1; q < k - 1; ++q) body.push_back(gmean[q]);
+            for (int q = k + 3; q < std::min(nz, k + 20); ++q) if (gpore[q] > 0) pore.push_back(gpore[q]);
+            if (!body.empty() && !pore.empty()) {
+              const double L = 0.5 * (median(body) + median(pore));
+              for (int q = std::max(0, k - 3); q + 1 < std::min(nz, k + 4); ++q)
+                if (gmean[q] >= L && gmean[q + 1] < L) { zt = q + (gmean[q] - L) / std::max(1e-9, gmean[q] - gmean[q + 1]); break; }
+            }
             cf.plate_found = true;
             cf.s_plate = (zt + v.z0) / cf.axis_dir.z();
             progress(vb, "bottom plate: top face at z = %.2f voxels", zt + v.z0);
@@ -521,6 +544,7 @@ void SegPipeline::compute(const Volume& v) {
     }
   }
   diameter_ = 2 * rm;
+  progress(vb, "fits done: %.0f beads", double(fits.size()));
   // Full-scan coordinates.
   for (auto& f : fits) f.centre.z() += v.z0;
   // 8. Container from the beads if not visible.

@@ -75,15 +75,39 @@ struct Sample {
 };
 
 // Cost, J^T J and J^T r of the model at theta = (cx, cy, cz, R, sigma, fg, bg).
-double evaluate(const std::vector<Sample>& S, const Vec7& th, const Vec3& c0, Mat7* JTJ, Vec7* JTr) {
+// The profile and its derivatives for fixed (R, sigma), tabulated every 1/64 voxel of d and linearly
+// interpolated (error ~ h^2/8 |P''| < 1e-4 of the contrast): one erf/exp set per table entry instead
+// of per voxel, which is where the fit spends its time.
+struct ProfileTable {
+  static constexpr double kStep = 1.0 / 64;
+  std::vector<double> p, pd, pr, ps;
+  void build(double R, double sg, double dmax) {
+    const int n = int(dmax / kStep) + 3;
+    p.resize(n); pd.resize(n); pr.resize(n); ps.resize(n);
+    for (int i = 0; i < n; ++i) p[i] = blurred_ball(i * kStep, R, sg, &pd[i], &pr[i], &ps[i]);
+  }
+  inline double at(double d, double* dd, double* dR, double* ds) const {
+    const double x = d / kStep;
+    const int i = std::min(int(x), int(p.size()) - 2);
+    const double f = x - i;
+    *dd = pd[i] + f * (pd[i + 1] - pd[i]);
+    *dR = pr[i] + f * (pr[i + 1] - pr[i]);
+    *ds = ps[i] + f * (ps[i + 1] - ps[i]);
+    return p[i] + f * (p[i + 1] - p[i]);
+  }
+};
+
+double evaluate(const std::vector<Sample>& S, const Vec7& th, const Vec3& c0, double reach, Mat7* JTJ, Vec7* JTr) {
   double cost = 0;
   if (JTJ) { JTJ->setZero(); JTr->setZero(); }
   Vec7 J;
+  thread_local ProfileTable table;
+  table.build(th[3], th[4], reach + (th.head<3>() - c0).norm() + 2.0);
   for (const Sample& s : S) {
     const double dx = s.x - th[0], dy = s.y - th[1], dz = s.z - th[2];
     const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
     double pd, pR, ps;
-    const double P = blurred_ball(d, th[3], th[4], &pd, &pR, &ps);
+    const double P = table.at(d, &pd, &pR, &ps);
     const double ex = s.x - c0.x(), ey = s.y - c0.y(), ez = s.z - c0.z();
     const double occ = P + s.nb, c = th[5] - th[6] + th[7] * ex + th[8] * ey + th[9] * ez;
     const double model = th[6] + c * occ;
@@ -130,6 +154,16 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
       grid.near(f0.centre, [&](int q) {
         if (q != b && (cur[q].centre - f0.centre).norm() < reach + cur[q].radius + 3 * std::min(cur[q].sigma, 4.0)) nbrs.push_back(q);
       });
+      // Neighbour profiles tabulated (P only, every 1/32 voxel) for the neighbour sums.
+      constexpr double kNStep = 1.0 / 32;
+      std::vector<std::vector<float>> ntab(nbrs.size());
+      for (std::size_t t = 0; t < nbrs.size(); ++t) {
+        const SphereFit& g = cur[nbrs[t]];
+        const double sgq = std::clamp(g.sigma, 0.4, 4.0);
+        const double dmax = g.radius + 4 * sgq + 1;
+        ntab[t].resize(int(dmax / kNStep) + 2);
+        for (std::size_t e = 0; e < ntab[t].size(); ++e) ntab[t][e] = float(blurred_ball(e * kNStep, g.radius, sgq));
+      }
       std::vector<Sample> S;
       const int i0 = std::max(0, int(std::floor(f0.centre.x() - reach))), i1 = std::min(v.nx - 1, int(std::ceil(f0.centre.x() + reach)));
       const int j0 = std::max(0, int(std::floor(f0.centre.y() - reach))), j1 = std::min(v.ny - 1, int(std::ceil(f0.centre.y() + reach)));
@@ -142,11 +176,11 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
             if ((p - f0.centre).squaredNorm() > reach * reach) continue;
             if (!dom.usable(i, j, k + zoff)) continue;
             double nb = 0;
-            for (int q : nbrs) {
-              const SphereFit& g = cur[q];
-              const double dq = (p - g.centre).norm();
-              const double sgq = std::clamp(g.sigma, 0.4, 4.0);
-              if (dq < g.radius + 4 * sgq) nb += blurred_ball(dq, g.radius, sgq);
+            for (std::size_t t = 0; t < nbrs.size(); ++t) {
+              const SphereFit& g = cur[nbrs[t]];
+              const double x = (p - g.centre).norm() / kNStep;
+              const int e = int(x);
+              if (e + 1 < int(ntab[t].size())) nb += ntab[t][e] + (x - e) * (ntab[t][e + 1] - ntab[t][e]);
             }
             S.push_back(Sample{float(i), float(j), float(k), v.data[v.index(i, j, k)], float(std::min(nb, 1.0))});
           }
@@ -159,7 +193,7 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
       const Vec3 c0 = f0.centre;
       Mat7 JTJ, JTJn;
       Vec7 JTr, JTrn;
-      double cost = evaluate(S, th, c0, &JTJ, &JTr);
+      double cost = evaluate(S, th, c0, reach, &JTJ, &JTr);
       double lambda = 1e-3;
       int it = 0;
       for (; it < max_iter_; ++it) {
@@ -170,7 +204,7 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
         Vec7 tn = th + step;
         tn[3] = std::clamp(tn[3], 0.3 * f0.radius, 2.0 * f0.radius + 2);
         tn[4] = std::clamp(tn[4], 0.3, 5.0);
-        const double costn = evaluate(S, tn, c0, &JTJn, &JTrn);
+        const double costn = evaluate(S, tn, c0, reach, &JTJn, &JTrn);
         if (costn < cost) {
           const double moved = (tn - th).head<4>().norm();
           th = tn; cost = costn; JTJ = JTJn; JTr = JTrn;

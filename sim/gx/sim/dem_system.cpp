@@ -35,9 +35,15 @@ void DemSystem::initialise() {
     params_.skin = 0.2 * rmax;
   }
   list_.set_skin(params_.skin);
+  update_uniformity();
   if (hist_.wall_xi.size() != static_cast<std::size_t>(kWallCount) * 3 * n) hist_.resize_particles(n);
   rebuild();
   compute_forces(false);
+}
+
+void DemSystem::update_uniformity() {
+  mono_ = true;
+  for (std::size_t i = 1; i < p_.size() && mono_; ++i) mono_ = p_.radius[i] == p_.radius[0] && p_.mass[i] == p_.mass[0];
 }
 
 void DemSystem::rebuild() {
@@ -108,8 +114,7 @@ void DemSystem::compute_forces_impl(double dth) {
   const double g = params_.gravity, visc = params_.viscous;
   const bool kick = final_kick_;
   // Monodisperse: R*, m* and the damping prefactors are the same for every pair.
-  bool mono = n > 0;
-  for (std::size_t i = 1; i < n && mono; ++i) mono = rad[i] == rad[0] && mass[i] == mass[0];
+  const bool mono = mono_ && n > 0;
   const double reff_pp = n ? 0.5 * rad[0] : 0.0;
   const DampingPrefactors dp_pp = damping_prefactors(pp_, n ? 0.5 * mass[0] : 0.0);
   const DampingPrefactors dp_pw = damping_prefactors(pw_, n ? mass[0] : 0.0);
@@ -140,7 +145,10 @@ void DemSystem::compute_forces_impl(double dth) {
         const double rsum = ri + rad[j];
         const double rsq = dx * dx + dy * dy + dz * dz;
         if (rsq >= rsum * rsum) {
-          if constexpr (TM == TangentialModel::history) pxi[3 * k] = pxi[3 * k + 1] = pxi[3 * k + 2] = 0.0;
+          // Contact lost: forget its history (read first: most entries are zero already).
+          if constexpr (TM == TangentialModel::history)
+            if (pxi[3 * k] != 0.0 || pxi[3 * k + 1] != 0.0 || pxi[3 * k + 2] != 0.0)
+              pxi[3 * k] = pxi[3 * k + 1] = pxi[3 * k + 2] = 0.0;
           continue;
         }
         const double r = std::sqrt(rsq), rinv = 1.0 / r;
@@ -184,7 +192,7 @@ void DemSystem::compute_forces_impl(double dth) {
             if (rho2 < (R - ri) * (R - ri)) {  // far from the wall: no sqrt
               if constexpr (TM == TangentialModel::history) {
                 double* h = wxi + (static_cast<std::size_t>(w) * n + i) * 3;
-                h[0] = h[1] = h[2] = 0.0;
+                if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) h[0] = h[1] = h[2] = 0.0;
               }
               continue;
             }
@@ -203,7 +211,8 @@ void DemSystem::compute_forces_impl(double dth) {
           }
           double* h = wxi + (static_cast<std::size_t>(w) * n + i) * 3;
           if (delta <= 0.0) {
-            if constexpr (TM == TangentialModel::history) h[0] = h[1] = h[2] = 0.0;
+            if constexpr (TM == TangentialModel::history)
+              if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) h[0] = h[1] = h[2] = 0.0;
             continue;
           }
           const double vr[3] = {vx[i], vy[i], vz[i] - vwall_z};

@@ -57,6 +57,8 @@ class DemSystem {
   // After adding or replacing particles: rebuilds the list, sizes the history and computes the
   // forces without advancing the history (like LAMMPS setup).
   void initialise();
+  // Recomputes what is derived from the particle set (uniform radius/mass fast path); after a restore.
+  void update_uniformity();
   // Advances by one time step.
   void step();
   void run(long long steps) {
@@ -89,6 +91,7 @@ class DemSystem {
   std::vector<std::size_t> tcontacts_;
   ForceStats stats_;
   bool final_kick_ = false;
+  bool mono_ = false;  // all radii and masses equal (set by initialise)
 };
 
 }  // namespace gx::sim

@@ -73,6 +73,7 @@ void write_liggghts_deck(const std::string& dir, const Config& config, const Run
   for (const auto& [k, v] : config.values()) o << "#   " << k << " = " << v << "\n";
   o << "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\n"
     << "units si\n";
+  if (m.youngs_modulus > 1e9) o << "hard_particles yes   # LIGGGHTS refuses E > 1 GPa in SI units without it\n";
   o << "region domain block " << -R - d << " " << R + d << " " << -R - d << " " << R + d << " " << -2 * s.amplitude - d
     << " " << 1.25 * s.insert_height + 2 * d << " units box\n";
   o << "create_box 1 domain\n";
