@@ -5,7 +5,12 @@ PKGS=(build-essential cmake pkg-config
       libinsighttoolkit5-dev libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
       libhdf5-dev libopencv-dev libtiff-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
       libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
-      python3 python3-numpy python3-h5py python3-mdanalysis)
+      python3 python3-numpy python3-h5py python3-mdanalysis
+      lammps)  # lammps: the independent cross-check of the order metrics (tests/cli)
+# Reference tools of the benchmarks (bench/*.sh): `tools/install_deps.sh --bench`.
+if [ "${1:-}" = "--bench" ]; then
+  PKGS+=(voro++ liggghts python3-skimage linux-perf valgrind)
+fi
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

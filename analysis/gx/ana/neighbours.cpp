@@ -399,12 +399,13 @@ void NeighbourList::compute(const Vec3List& positions, const Container& containe
 }
 
 int64_t NeighbourList::first_coincident() const {
+  if (dist2_.size() != ids_.size()) throw UsageError("NeighbourList::first_coincident: list holds no distances");
   for (std::size_t i = 0; i < n_; ++i)
     if (dist2_[i * k_] == 0.0) return static_cast<int64_t>(i);
   return -1;
 }
 
-NeighbourList NeighbourList::permuted(const std::vector<int32_t>& order) const {
+NeighbourList NeighbourList::permuted(const std::vector<int32_t>& order, bool with_distances) const {
   if (order.size() != n_) throw UsageError("NeighbourList::permuted: order has the wrong size");
   std::vector<int32_t> rank(n_, -1);
   for (std::size_t a = 0; a < n_; ++a) rank[order[a]] = static_cast<int32_t>(a);
@@ -412,15 +413,14 @@ NeighbourList NeighbourList::permuted(const std::vector<int32_t>& order) const {
   out.n_ = n_;
   out.per_ = per_;
   out.ids_.resize(ids_.size());
-  out.dist2_.resize(dist2_.size());
+  if (with_distances) out.dist2_.resize(dist2_.size());
   const int k = k_;
 #pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n_; ++a) {
     const std::size_t o = static_cast<std::size_t>(order[a]);
-    for (int t = 0; t < k; ++t) {
-      out.ids_[a * k + t] = rank[ids_[o * k + t]];
-      out.dist2_[a * k + t] = dist2_[o * k + t];
-    }
+    for (int t = 0; t < k; ++t) out.ids_[a * k + t] = rank[ids_[o * k + t]];
+    if (with_distances)
+      for (int t = 0; t < k; ++t) out.dist2_[a * k + t] = dist2_[o * k + t];
   }
   return out;
 }

@@ -58,7 +58,10 @@ class NeighbourList {
   int64_t first_coincident() const;
   // The same list for particles renumbered by order (new index a = old index order[a]): rows
   // reordered and ids renamed, neighbour sequence (and so the tie order) unchanged.
-  NeighbourList permuted(const std::vector<int32_t>& order) const;
+  // with_distances = false: ids only (dist2() empty, distances2() must not be used,
+  // first_coincident() throws gx::UsageError), for passes that need only the neighbour ids
+  // (saves N x k doubles of memory traffic).
+  NeighbourList permuted(const std::vector<int32_t>& order, bool with_distances = true) const;
 
  private:
   int k_;

@@ -85,8 +85,9 @@ void OrderAnalysis::compute(const Packing& p) {
   // neighbour sequences are those of the original numbering, so ties and summation order, and
   // hence every value, are identical to a computation in input order.
   const std::vector<int32_t> order = spatial_order(p.position);
-  const NeighbourList snl = nl.permuted(order);
+  const NeighbourList snl = nl.permuted(order, false);  // the per-particle passes use ids only
   Vec3List spos(n);
+#pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a) spos[a] = p.position[order[a]];
   Steinhardt st({4, 6}, {6});
   st.compute(snl, spos, p.container);
@@ -102,6 +103,7 @@ void OrderAnalysis::compute(const Packing& p) {
   }
   const auto unsort = [&](const std::vector<double>& v) {
     std::vector<double> out(n);
+#pragma omp parallel for schedule(static)
     for (std::size_t a = 0; a < n; ++a) out[order[a]] = v[a];
     return out;
   };
@@ -112,12 +114,14 @@ void OrderAnalysis::compute(const Packing& p) {
   r.s6 = unsort(oi.s6());
   r.f6 = unsort(oi.f6());
   r.connections.resize(n);
+#pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a) r.connections[order[a]] = oi.connections()[a];
   r.region = regions.mask();
   r.layer_diameter = regions.diameter();
   r.neighbours = nl.ids();
   r.structure_class.resize(n);
   r.fig6_class.resize(n);
+#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     r.structure_class[i] = classify_structure(r.q6[i], r.w4[i], r.w6[i]);
     r.fig6_class[i] = fig6_class(r.q6[i], r.w4[i]);
@@ -153,6 +157,7 @@ void OrderAnalysis::compute(const Packing& p) {
   if (options_.compute_gt && p.has_velocity()) {
     GranularTemperature gt(options_.gt_include_self);
     Vec3List svel(n);
+#pragma omp parallel for schedule(static)
     for (std::size_t a = 0; a < n; ++a) svel[a] = p.velocity[order[a]];
     try {
       gt.compute(snl, svel);

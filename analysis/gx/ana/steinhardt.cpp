@@ -115,12 +115,16 @@ void Steinhardt::compute(const NeighbourList& nl, const Vec3List& positions, con
     const std::size_t nc = sh.count();
     std::vector<double> ar(std::max<std::size_t>(nc, 28)), ai(std::max<std::size_t>(nc, 28));  // >= l = 6 layout (fast path)
     std::vector<double> fr(2 * lmax + 1), fi(2 * lmax + 1);  // q_lm for m = -l..l
+    std::vector<double> ux(k), uy(k), uz(k);                 // unit bond vectors of one particle
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       std::fill(ar.begin(), ar.end(), 0.0);
       std::fill(ai.begin(), ai.end(), 0.0);
       const int32_t* nb = nl.neighbours(i);
       const Vec3& ri = positions[i];
+      // Unit bond vectors first (the square roots and divisions of all k bonds pipeline), then
+      // the harmonics; a zero bond is reported (and skipped) as before.
+      int nbond = 0;
       for (int t = 0; t < k; ++t) {
         const Vec3& rj = positions[nb[t]];
         double d[3] = {rj[0] - ri[0], rj[1] - ri[1], rj[2] - ri[2]};
@@ -133,11 +137,17 @@ void Steinhardt::compute(const NeighbourList& nl, const Vec3List& positions, con
           continue;
         }
         const double inv = 1.0 / std::sqrt(r2);
+        ux[nbond] = d[0] * inv;
+        uy[nbond] = d[1] * inv;
+        uz[nbond] = d[2] * inv;
+        ++nbond;
+      }
+      for (int t = 0; t < nbond; ++t) {
         if (fast46)
-          sh46.accumulate(d[0] * inv, d[1] * inv, d[2] * inv, do4, ar.data() + i4, ai.data() + i4, do6,
-                          ar.data() + i6, ai.data() + i6);
+          sh46.accumulate(ux[t], uy[t], uz[t], do4, ar.data() + i4, ai.data() + i4, do6, ar.data() + i6,
+                          ai.data() + i6);
         else
-          sh.accumulate(d[0] * inv, d[1] * inv, d[2] * inv, ar.data(), ai.data(), want.data());
+          sh.accumulate(ux[t], uy[t], uz[t], ar.data(), ai.data(), want.data());
       }
       for (int s = 0; s < nl_count; ++s) {
         const int l = ls_[s];

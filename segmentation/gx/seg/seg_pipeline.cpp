@@ -155,16 +155,8 @@ void SegPipeline::compute(const Volume& v) {
       for (int i = 0; i < nx; ++i)
         fov[std::size_t(j) * nx + i] = std::hypot(i - cf.fov_x, j - cf.fov_y) < cf.fov_r - 1.0;
   // 2. Denoise and threshold.
-  std::vector<uint8_t> mask(v.size());
-  {
-    Volume s = v;
-    itk_smooth(s, p_.denoise_sigma);
-    std::vector<uint8_t> use(v.size());
-    for (std::size_t q = 0; q < v.size(); ++q) use[q] = fov[q % plane];
-    const double t = have_container_ ? container_.threshold : otsu_threshold(s.data, use);
-    cf.threshold = t;
-    for (std::size_t q = 0; q < v.size(); ++q) mask[q] = use[q] && s.data[q] > t;
-  }
+  std::vector<uint8_t> mask;
+  cf.threshold = smooth_threshold(v, p_.denoise_sigma, fov, have_container_ ? container_.threshold : std::nan(""), mask);
   progress(vb, "threshold %.1f (Otsu on the denoised volume, sigma %.2f)", cf.threshold, p_.denoise_sigma);
   // 3. Container.
   if (!have_container_ && p_.detect_container) {
@@ -343,7 +335,7 @@ void SegPipeline::compute(const Volume& v) {
   double n_fg = 0;
   for (uint8_t m : mask) n_fg += m;
   {
-    std::vector<float> dm = distance_map(mask, nx, ny, nz);
+    DistanceMap dm = distance_map(mask, nx, ny, nz);
     std::vector<uint8_t>().swap(mask);
     struct Peak { float v; int i, j, k; };
     std::vector<Peak> peaks;
@@ -481,7 +473,7 @@ void SegPipeline::compute(const Volume& v) {
     std::vector<double> rs;
     for (auto& f : fits) if (f.ok) rs.push_back(f.radius);
     const double rmed = median(rs);
-    if (rs.empty() || std::abs(rmed / R - 1) < 0.02) break;
+    if (rs.empty() || std::abs(rmed / R - 1) < 0.04) break;
     progress(vb, "restarting the first sweep with diameter %.3f voxels", 2 * rmed);
     R = rmed;
     for (auto& f : init) f.radius = R;
@@ -522,7 +514,7 @@ void SegPipeline::compute(const Volume& v) {
     for (auto& f : fits) sg.push_back(f.sigma);
     set_margin(std::clamp(median(sg), 0.5, 3.0));
     // One sweep at a time, filtering in between, so that rejected seeds stop perturbing neighbours.
-    SphereFitter more(p_.max_iterations, 1);
+    SphereFitter more(std::min(p_.max_iterations, 8), 1);  // refinements start close to the optimum
     for (int sw = 1; sw < p_.sweeps; ++sw) {
       if (sw == 1) {
         // Seeds whose first fit was rejected start again, now among converged neighbours.

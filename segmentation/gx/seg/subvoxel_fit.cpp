@@ -209,7 +209,7 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
           const double moved = (tn - th).head<4>().norm();
           th = tn; cost = costn; JTJ = JTJn; JTr = JTrn;
           lambda = std::max(1e-7, lambda * 0.3);
-          if (moved < 2e-4) { ++it; break; }
+          if (moved < 1e-3) { ++it; break; }  // 0.001 voxel: far below the noise-limited precision
         } else {
           lambda *= 8;
           if (lambda > 1e6) break;

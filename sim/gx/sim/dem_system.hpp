@@ -74,7 +74,9 @@ class DemSystem {
   const PairCoefficients& wall_coefficients() const { return pw_; }
 
  private:
-  template <TangentialModel TM>
+  // Kernel instantiated per tangential model and for the monodisperse fast path, so that neither
+  // branch is taken inside the contact loop.
+  template <TangentialModel TM, bool Mono>
   void compute_forces_impl(double dt_history);
   void rebuild();
 
@@ -88,6 +90,7 @@ class DemSystem {
   long long step_ = 0;
   std::vector<std::vector<double>> tbuf_;
   std::vector<double> tlid_, tmax_;
+  std::vector<double> rec_;  // packed per-particle state of the force loop (dem_system.cpp)
   std::vector<std::size_t> tcontacts_;
   ForceStats stats_;
   bool final_kick_ = false;
