@@ -51,23 +51,8 @@ void write_outputs(const Output& o, const std::vector<Bead>& beads, const Contai
                    double vs_mm, bool voxel_units, std::map<std::string, std::string> params, gx::Provenance prov) {
   // Packing in metres (mm inputs) or voxels (--unit voxel, stored unchanged).
   const double vs_m = voxel_units ? 1.0 : vs_mm * 1e-3;
-  gx::Packing p;
-  for (std::size_t i = 0; i < beads.size(); ++i) {
-    const Bead& b = beads[i];
-    p.position.push_back(b.container_pos * vs_m);
-    p.radius.push_back(b.fit.radius * vs_m);
-    p.id.push_back(int64_t(i + 1));
-    p.flags.push_back(b.flags);
-    p.fields["fit_quality"].push_back(b.fit.quality);
-    p.fields["fit_rms"].push_back(b.fit.rms);
-    p.fields["fit_sigma_vox"].push_back(b.fit.sigma);
-    p.fields["x_vox"].push_back(b.fit.centre.x());
-    p.fields["y_vox"].push_back(b.fit.centre.y());
-    p.fields["z_vox"].push_back(b.fit.centre.z());
-  }
-  p.container = gx::Container::make_cylinder(cf.r_inner * vs_m);
+  gx::Packing p = gx::seg::beads_to_packing(beads, cf, diameter_vox, vs_m);
   p.length_unit = voxel_units ? "1" : "mm";
-  p.observables["diameter"] = diameter_vox * vs_m;
   p.observables["voxel_size"] = vs_m;
   p.observables["container_radius"] = cf.r_inner * vs_m;
   p.observables["container_tilt_deg"] = std::acos(std::min(1.0, std::abs(cf.axis_dir.z()))) * 180 / M_PI;

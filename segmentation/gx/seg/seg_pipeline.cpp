@@ -587,10 +587,11 @@ void assign_flags(std::vector<Bead>& beads, const ContainerFit& cf, int nx, int 
   });
 }
 
-Packing SegPipeline::to_packing(double vs, double unit_to_m) const {
+Packing beads_to_packing(const std::vector<Bead>& beads, const ContainerFit& container, double diameter_vox,
+                         double vs) {
   Packing p;
-  for (std::size_t i = 0; i < beads_.size(); ++i) {
-    const Bead& b = beads_[i];
+  for (std::size_t i = 0; i < beads.size(); ++i) {
+    const Bead& b = beads[i];
     p.position.push_back(b.container_pos * vs);
     p.radius.push_back(b.fit.radius * vs);
     p.id.push_back(int64_t(i + 1));
@@ -602,10 +603,8 @@ Packing SegPipeline::to_packing(double vs, double unit_to_m) const {
     p.fields["y_vox"].push_back(b.fit.centre.y());
     p.fields["z_vox"].push_back(b.fit.centre.z());
   }
-  p.container = Container::make_cylinder(container_.r_inner * vs);
-  p.observables["diameter"] = diameter_ * vs;
-  p.observables["voxel_size"] = vs;
-  (void)unit_to_m;
+  p.container = Container::make_cylinder(container.r_inner * vs);
+  p.observables["diameter"] = diameter_vox * vs;
   return p;
 }
 

@@ -72,8 +72,6 @@ class SegPipeline {
   int seeds() const { return n_seeds_; }
   int rejected() const { return n_rejected_; }
 
-  // Beads as a packing in metres in the container frame (voxel size in metres per voxel).
-  Packing to_packing(double voxel_size_m, double unit_to_m) const;
 
  private:
   SegParams p_;
@@ -90,5 +88,10 @@ void assign_flags(std::vector<Bead>& beads, const ContainerFit& container, int n
 
 // Container frame coordinates (voxel units) of a point in voxel coordinates of the full scan.
 Vec3 to_container_frame(const ContainerFit& c, const Vec3& p);
+
+// Beads as a packing in the container frame, lengths = voxels x `length_per_voxel` (metres per
+// voxel, or 1 to keep voxel units): ids 1..N, flags, fit quality and input voxel coordinates as fields.
+Packing beads_to_packing(const std::vector<Bead>& beads, const ContainerFit& container, double diameter_vox,
+                         double length_per_voxel);
 
 }  // namespace gx::seg
