@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
+#include <ctime>
 #include <string>
 
 #include "gx/formats.hpp"
@@ -53,9 +54,19 @@ void BM_DemsimVibrateD30(benchmark::State& state) {
   const long long steps = std::getenv("GX_DEMSIM_BENCH_STEPS") ? std::atoll(std::getenv("GX_DEMSIM_BENCH_STEPS"))
                                                               : (stiff ? 2000 : 500);
   sys.run(stiff ? 10000 : 500);  // warm-up: the vibration starts (stiff: the shrunk bed closes its gaps)
+  // Process CPU time as well as wall time: on a loaded machine the wall rate understates the code,
+  // and with 2 threads the CPU rate shows what the second core buys (spin-waiting included).
+  const auto cpu_now = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  };
+  const double cpu0 = cpu_now();
   for (auto _ : state) sys.run(steps);
-  state.counters["particle_steps_per_s"] = benchmark::Counter(
-      static_cast<double>(steps) * static_cast<double>(f.size()) * state.iterations(), benchmark::Counter::kIsRate);
+  const double cpu_s = cpu_now() - cpu0;
+  const double psteps = static_cast<double>(steps) * static_cast<double>(f.size()) * state.iterations();
+  state.counters["particle_steps_per_s"] = benchmark::Counter(psteps, benchmark::Counter::kIsRate);
+  state.counters["particle_steps_per_cpu_s"] = cpu_s > 0 ? psteps / cpu_s : 0.0;
   state.counters["pairs_per_particle"] = static_cast<double>(sys.list().pairs()) / f.size();
   state.counters["contacts_per_particle"] = static_cast<double>(sys.force_stats().contacts) / f.size();
 }

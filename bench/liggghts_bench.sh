@@ -69,9 +69,21 @@ thermo 1000
 run ${WARM:-$((STEPS / 5))}
 run $STEPS
 DECK
+# bash `time` also reports the CPU seconds of the whole process tree (user + sys of mpirun's
+# children), so that a loaded machine can be corrected for: the loop's CPU time is estimated as
+# Loop time x (process CPU / process wall), comparable with Google Benchmark's CPU column.
+TIMEFORMAT="%R %U %S"
+{ time {
 if [ "$NP" = 1 ]; then liggghts -in in.bench -log none -echo none > out.txt 2>&1 || true
 else mpirun --allow-run-as-root --oversubscribe -np "$NP" liggghts -in in.bench -log none -echo none > out.txt 2>&1 || true; fi
+} ; } 2> time.txt
 LOOP=$(grep "^Loop time" out.txt | tail -1)
 [ -n "$LOOP" ] || { tail -20 out.txt; exit 1; }
 echo "$LOOP"
-/usr/bin/python3 -c "import sys; w=sys.argv[1].split(); t=float(w[3]); n=int(w[8]); a=int(w[11]); print('LIGGGHTS particle-steps/s: %.4g  (stiff=$STIFF mu=$MU np=$NP)' % (n*a/t))" "$LOOP"
+/usr/bin/python3 -c "
+import sys
+w = sys.argv[1].split(); t = float(w[3]); n = int(w[8]); a = int(w[11])
+wall, usr, sys_ = map(float, open('time.txt').read().split()[-3:])
+cpu = t * (usr + sys_) / wall
+print('LIGGGHTS particle-steps/s: %.4g wall, %.4g per CPU-second (loop CPU est. %.3g s; process CPU/wall %.2f)  (stiff=$STIFF mu=$MU np=$NP)'
+      % (n * a / t, n * a / cpu, cpu, (usr + sys_) / wall))" "$LOOP"
