@@ -2,7 +2,7 @@
 # Installs granxtal's build and run dependencies from Debian 12 packages (only the missing ones).
 set -euo pipefail
 PKGS=(build-essential cmake pkg-config
-      libinsighttoolkit5-dev libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
+      libinsighttoolkit5-dev libeigen3-dev
       libhdf5-dev libopencv-dev libtiff-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
       libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
       python3 python3-numpy python3-h5py python3-mdanalysis
