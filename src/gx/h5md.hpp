@@ -12,9 +12,9 @@ namespace gx {
 // Writes the whole trajectory to `path` through a temporary file and a rename.
 void write_h5md(const std::string& path, const Trajectory& trajectory);
 
-// Reads every frame (or frames [first, last) when given) of an H5MD file written by us or
-// compatible. Throws InputError for non-HDF5/truncated files, missing datasets, wrong shapes,
-// N changing between frames, NaN/Inf, non-positive radii.
+// Reads every frame of an H5MD file written by us or compatible (read_h5md_frame reads one).
+// Throws InputError for non-HDF5/truncated files, missing datasets, wrong shapes, N changing
+// between frames, NaN/Inf, non-positive radii.
 Trajectory read_h5md(const std::string& path);
 // Number of frames without reading them.
 std::size_t count_h5md_frames(const std::string& path);
