@@ -199,8 +199,10 @@ int main(int argc, char** argv) {
       order.compute(p);
       order.attach_to(p);
       t_metrics += omp_get_wtime() - tm;
+      // Without a container there is no container volume: the global packing fraction is NaN
+      // (reported as null), never invented.
       gx::ana::PackingFraction pf;
-      pf.compute(p.position, p.radius, p.container);
+      if (p.container.kind != gx::Container::Kind::none) pf.compute(p.position, p.radius, p.container);
       p.observables["packing_fraction"] = pf.result().phi;
       // Without a container the outer cells reach an unknown boundary: their status says so and
       // their volume is NaN, never invented.

@@ -30,6 +30,17 @@ assert np.abs(ours["GT"] - r["GT_self_nb13"]).max() < 1e-12
 print("analyze: F6", s["F6"], "matches summary.csv")
 PY
 
+# A measured packing without a container (Finney): metrics computed, no packing fraction invented,
+# outer Voronoi cells reported as cut by an unknown boundary.
+"$bin/analyze" "$shared/data/finney_pack/finney_pack_4021.csv" --unit mm --json finney.json -q
+/usr/bin/python3 - <<'PY'
+import json
+s = json.load(open("finney.json"))["summary"]
+assert s["N"] == 4021 and 0.0 < s["F6"] < 0.3, s["F6"]
+assert s["packing_fraction"] is None
+assert s["voronoi"]["cells_cut_unknown"] > 0 and s["voronoi"]["cells_ok"] > 0
+PY
+
 # Bad input: exit 3, one line naming the file, no output left.
 set +e
 printf '2\nLattice="10 0 0 0 10 0 0 0 10" Properties=species:S:1:pos:R:3 diameter=1\nP 1 1 1\nP 1 1 1\n' > coincident.xyz
