@@ -30,20 +30,27 @@ typename itk::Image<T, 3>::Pointer wrap(const T* data, int nx, int ny, int nz) {
   return img;
 }
 
+// Recursive-Gaussian smoothing (sigma in voxels) of a float volume into a new ITK image.
+itk::Image<float, 3>::Pointer gaussian_smoothed(const Volume& v, double sigma) {
+  using Img = itk::Image<float, 3>;
+  using F = itk::SmoothingRecursiveGaussianImageFilter<Img, Img>;
+  auto f = F::New();
+  f->SetInput(wrap<float>(v.data.data(), v.nx, v.ny, v.nz));
+  f->SetSigma(sigma);
+  f->SetNormalizeAcrossScale(false);
+  f->Update();
+  Img::Pointer out = f->GetOutput();
+  out->DisconnectPipeline();
+  return out;
+}
+
 }  // namespace
 
 void itk_smooth(Volume& v, double sigma) {
   if (!(sigma > 0)) return;
-  using Img = itk::Image<float, 3>;
-  auto in = wrap<float>(v.data.data(), v.nx, v.ny, v.nz);
-  using F = itk::SmoothingRecursiveGaussianImageFilter<Img, Img>;
-  auto f = F::New();
-  f->SetInput(in);
-  f->SetSigma(sigma);
-  f->SetNormalizeAcrossScale(false);
-  f->Update();
-  const float* out = f->GetOutput()->GetBufferPointer();
-  std::copy(out, out + v.size(), v.data.begin());
+  const auto out = gaussian_smoothed(v, sigma);
+  const float* o = out->GetBufferPointer();
+  std::copy(o, o + v.size(), v.data.begin());
 }
 
 DistanceMap distance_map(const std::vector<uint8_t>& mask, int nx, int ny, int nz) {
@@ -79,17 +86,7 @@ double smooth_threshold(const Volume& v, double sigma, const std::vector<uint8_t
   using Img = itk::Image<float, 3>;
   const std::size_t plane = std::size_t(v.nx) * v.ny, n = v.size();
   Img::Pointer out;
-  if (sigma > 0) {
-    auto in = wrap<float>(v.data.data(), v.nx, v.ny, v.nz);
-    using F = itk::SmoothingRecursiveGaussianImageFilter<Img, Img>;
-    auto f = F::New();
-    f->SetInput(in);
-    f->SetSigma(sigma);
-    f->SetNormalizeAcrossScale(false);
-    f->Update();
-    out = f->GetOutput();
-    out->DisconnectPipeline();
-  }
+  if (sigma > 0) out = gaussian_smoothed(v, sigma);
   const float* s = sigma > 0 ? out->GetBufferPointer() : v.data.data();  // --denoise 0: raw values
   double t = fixed;
   if (!std::isfinite(t)) {
