@@ -5,7 +5,7 @@ PKGS=(build-essential cmake pkg-config
       libinsighttoolkit5-dev libeigen3-dev
       libhdf5-dev libopencv-dev libtiff-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
       libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
-      python3 python3-numpy python3-h5py python3-mdanalysis
+      python3 python3-numpy python3-scipy python3-h5py python3-mdanalysis
       lammps)  # lammps: the independent cross-check of the order metrics (tests/cli)
 # Reference tools of the benchmarks (bench/*.sh): `tools/install_deps.sh --bench`.
 if [ "${1:-}" = "--bench" ]; then

@@ -55,12 +55,14 @@ void SphericalHarmonics::evaluate(double x, double y, double z, double* re, doub
 }
 
 namespace {
-// Compile-time degree: the same recurrence, fully unrolled by the compiler (the l <= 8 case of
-// every Steinhardt computation of the paper).
-template <int L>
-void accumulate_fixed(const double* a, const double* b, const double* diag, const double* sub, double x, double y,
-                      double z, double* rs, double* is, const unsigned char* want) {
-  double col[L + 1];
+// The associated-Legendre recurrence in z with (x + iy)^m by complex multiplication. FixedL > 0
+// fixes the degree at compile time so the compiler unrolls it (the l <= 8 case of every Steinhardt
+// computation of the paper); FixedL = 0 takes the degree at run time (lmax <= 200).
+template <int FixedL>
+void accumulate_recurrence(int runtime_l, const double* a, const double* b, const double* diag, const double* sub,
+                           double x, double y, double z, double* rs, double* is, const unsigned char* want) {
+  const int L = FixedL > 0 ? FixedL : runtime_l;
+  double col[FixedL > 0 ? FixedL + 1 : 201];  // Pbar_l^m for the current m, l = m..L
   double pmm = 0.28209479177387814347;
   double cr = 1.0, ci = 0.0;
   for (int m = 0; m <= L; ++m) {
@@ -73,12 +75,12 @@ void accumulate_fixed(const double* a, const double* b, const double* diag, cons
     col[m] = pmm;
     if (m + 1 <= L) col[m + 1] = sub[m] * z * pmm;
     for (int l = m + 2; l <= L; ++l) {
-      const int id = l * (l + 1) / 2 + m;
+      const std::size_t id = SphericalHarmonics::index(l, m);
       col[l] = a[id] * (z * col[l - 1] - b[id] * col[l - 2]);
     }
     for (int l = m; l <= L; ++l) {
       if (want && !want[l]) continue;
-      const int id = l * (l + 1) / 2 + m;
+      const std::size_t id = SphericalHarmonics::index(l, m);
       rs[id] += col[l] * cr;
       is[id] += col[l] * ci;
     }
@@ -88,35 +90,12 @@ void accumulate_fixed(const double* a, const double* b, const double* diag, cons
 
 void SphericalHarmonics::accumulate(double x, double y, double z, double* rs, double* is,
                                     const unsigned char* want) const {
-  const int L = lmax_;
-  switch (L) {
-    case 4: return accumulate_fixed<4>(a_.data(), b_.data(), diag_.data(), sub_.data(), x, y, z, rs, is, want);
-    case 6: return accumulate_fixed<6>(a_.data(), b_.data(), diag_.data(), sub_.data(), x, y, z, rs, is, want);
-    case 8: return accumulate_fixed<8>(a_.data(), b_.data(), diag_.data(), sub_.data(), x, y, z, rs, is, want);
-    default: break;
-  }
-  double col[201];  // Pbar_l^m for the current m, l = m..L
-  double pmm = 0.28209479177387814347;
-  double cr = 1.0, ci = 0.0;
-  for (int m = 0; m <= L; ++m) {
-    if (m > 0) {
-      pmm *= diag_[m];
-      const double t = cr * x - ci * y;
-      ci = cr * y + ci * x;
-      cr = t;
-    }
-    col[m] = pmm;
-    if (m + 1 <= L) col[m + 1] = sub_[m] * z * pmm;
-    for (int l = m + 2; l <= L; ++l) {
-      const std::size_t id = index(l, m);
-      col[l] = a_[id] * (z * col[l - 1] - b_[id] * col[l - 2]);
-    }
-    for (int l = m; l <= L; ++l) {
-      if (want && !want[l]) continue;
-      const std::size_t id = index(l, m);
-      rs[id] += col[l] * cr;
-      is[id] += col[l] * ci;
-    }
+  const double *a = a_.data(), *b = b_.data(), *d = diag_.data(), *s = sub_.data();
+  switch (lmax_) {
+    case 4: return accumulate_recurrence<4>(4, a, b, d, s, x, y, z, rs, is, want);
+    case 6: return accumulate_recurrence<6>(6, a, b, d, s, x, y, z, rs, is, want);
+    case 8: return accumulate_recurrence<8>(8, a, b, d, s, x, y, z, rs, is, want);
+    default: return accumulate_recurrence<0>(lmax_, a, b, d, s, x, y, z, rs, is, want);
   }
 }
 
