@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
     app.add_option("--threads", threads, "OpenMP threads (0: all cores)");
     app.add_flag("-q,--quiet", quiet, "no progress on stderr");
     app.add_flag("--timing", timing, "print wall-clock seconds of reading, metrics and Voronoi on stderr");
-    app.parse(argc, argv);
+    if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     if (threads > 0) omp_set_num_threads(threads);
     opt.gt_include_self = gt_ensemble == "self";
     if (out_h5.empty() && csv.empty() && json_path.empty()) json_path = "-";  // summary to stdout

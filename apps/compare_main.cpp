@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
     app.add_option("--particles", synth_particles, "")->group("");
     // With --make-synthetic: one frame, frame K's noise level drawn with independent noise.
     app.add_option("--synthetic-exp", synth_exp, "")->group("");
-    app.parse(argc, argv);
+    if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     if (threads > 0) omp_set_num_threads(threads);
 
     if (!synth_path.empty()) {

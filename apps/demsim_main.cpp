@@ -130,7 +130,7 @@ int main(int argc, char** argv) {
     auto* exp = app.add_subcommand("export-liggghts", "write a LIGGGHTS input deck for the same protocol");
     add_config_options(exp, eo);
     exp->add_option("-o,--output", deck_dir, "output folder of the deck")->required();
-    app.parse(argc, argv);  // parse errors reach gx::run_main (exit 2)
+    if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     (void)gx::command_line;
 
     if (*run) {

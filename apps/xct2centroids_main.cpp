@@ -6,10 +6,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
+
+#include <unistd.h>
 
 #include "gx/atomic_file.hpp"
 #include "gx/cli_main.hpp"
@@ -108,6 +111,13 @@ void print_summary(const std::string& scan, const std::vector<Bead>& beads, cons
 }  // namespace
 
 int main(int argc, char** argv) {
+  // OpenMP threads waiting at a barrier spin by default (libgomp: up to ~300k iterations): on a busy
+  // machine that doubled the CPU time of a run without making it faster. libgomp reads the policy
+  // once at load time, so set it and restart once (the user's own OMP_WAIT_POLICY is respected).
+  if (!std::getenv("OMP_WAIT_POLICY")) {
+    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+    execv("/proc/self/exe", argv);  // returns only on failure: then run as we are
+  }
   return gx::run_main("xct2centroids", [&]() -> int {
     const auto t0 = std::chrono::steady_clock::now();
     CLI::App app{"Bead centres from an XCT volume of a packing (exp.h5 in the container frame)"};
@@ -136,7 +146,7 @@ int main(int argc, char** argv) {
     merge->add_option("parts", parts, "slab results")->required();
     merge->add_option("-o,--output", merge_out, "merged exp.h5")->required();
     merge->add_option("--csv", merge_csv, "CSV of the merged centres");
-    CLI11_PARSE(app, argc, argv);
+    if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     std::map<std::string, std::string> params;
     gx::Provenance prov;
     prov.tool = "xct2centroids";
@@ -229,8 +239,10 @@ int main(int argc, char** argv) {
     if (!quiet)
       std::fprintf(stderr, "xct2centroids: %s: %dx%dx%d, %d-bit%s, voxel %.6g mm (%s)\n", scan.c_str(), info.nx, info.ny, info.nz,
                    info.bits, info.is_float ? " float" : "", vs_mm, src.c_str());
-    // Slabs: explicit, or automatic when ~20 bytes/voxel do not fit in 70% of the available memory.
-    const double bpv = 20.0;
+    // Slabs: explicit, or automatic when ~10 bytes/voxel do not fit in 70% of the available memory
+    // (measured peak ~7.5 bytes per voxel of the slab: float volume 4, 16-bit smoothed codes or
+    // squared distances 2, mask 1; see docs/benchmarks.md).
+    const double bpv = 10.0;
     const double voxels = double(info.nx) * info.ny * info.nz;
     int k_only = -1, n_slabs = 1;
     if (!slab.empty()) {

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
     app.add_option("--bits", P.bits, "8 or 16")->check(CLI::IsMember({8, 16}));
     app.add_option("--seed", P.seed, "noise/ring random seed");
     app.add_option("--physical-diameter", P.physical_diameter_mm, "dimensionless packings: mean bead diameter in mm (default 2.3)");
-    CLI11_PARSE(app, argc, argv);
+    if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     if (preset == "clean") { P.blur = 0.6; P.noise = 2.0; P.rings = 0; P.cupping = 0; }
     else if (preset == "moderate") { P.blur = 1.0; P.noise = 8.8; P.rings = 3.0; P.rotation_offset = 5; P.cupping = 0.05; }
     else if (preset == "hard") { P.blur = 1.4; P.noise = 10.0; P.poisson_scale = 1.0; P.rings = 6.0; P.rotation_offset = 9; P.cupping = 0.15; P.fov_mask = true; }

@@ -1,4 +1,4 @@
-// Order-metric back-end throughput: k nearest neighbours and the full OrderAnalysis (neighbours,
+// Order-metric back-end throughput: k nearest neighbours (input and spatial layout) and the full OrderAnalysis (neighbours,
 // Steinhardt l = 4, 6, S6/f6, regions, classes, GT) on jittered FCC packings (sigma 0.05 d,
 // d = 1, particle order shuffled so that memory order carries no spatial locality, as in real
 // input), 1e4 / 1e5 / 1e6 particles in a cylinder-free open box. Reports particles/s.
@@ -58,6 +58,17 @@ void BM_Neighbours12(benchmark::State& state) {
   state.counters["particles/s"] = benchmark::Counter(static_cast<double>(p.size()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+void BM_Neighbours12Spatial(benchmark::State& state) {
+  // The layout OrderAnalysis uses: rows in the search's spatial order, ids only.
+  const auto& p = cached(static_cast<std::size_t>(state.range(0)));
+  gx::ana::NeighbourList nl(12);
+  for (auto _ : state) {
+    nl.compute_spatial(p.position, p.container, false);
+    benchmark::DoNotOptimize(nl.ids().data());
+  }
+  state.counters["particles/s"] = benchmark::Counter(static_cast<double>(p.size()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void BM_SteinhardtOrderIndex(benchmark::State& state) {
   // Neighbours + Steinhardt(4, 6) + S6/f6: the set LAMMPS `compute orientorder/atom` plus a
   // CosSimi pass would give.
@@ -85,6 +96,7 @@ void BM_OrderAnalysisFull(benchmark::State& state) {
 }
 
 BENCHMARK(BM_Neighbours12)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Neighbours12Spatial)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SteinhardtOrderIndex)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OrderAnalysisFull)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime();
 

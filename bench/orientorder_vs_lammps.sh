@@ -13,18 +13,38 @@ work=${GX_BENCH_WORK:-/tmp/gx_bench_orientorder}; mkdir -p "$work"; cd "$work"
 cp "$here/bench/lammps_gen_random_dense.in" gen.in
 cp "$here/bench/lammps_orientorder.in" oo.in
 PY=/usr/bin/python3
+# Equal resources: granxtal on T OpenMP threads against LAMMPS on T MPI ranks (T = 1, 2), each
+# LAMMPS time = run with the compute minus the same run without it, each measured REPEAT times
+# (best kept: the least disturbed run, for both tools alike).
+repeat=${GX_BENCH_REPEAT:-3}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_WAIT_POLICY=passive
+best() { sort -g | head -1; }
+lmp_run() {  # ranks withcompute -> "wall_s rss_kib" (rss: of rank 0's process tree as time sees it)
+  if [ "$1" -eq 1 ]; then
+    { /usr/bin/time -f "%e %M" lmp -in oo.in -var N "$N" -var withcompute "$2" -log none -screen none; } 2>&1 | tail -1
+  else
+    { /usr/bin/time -f "%e %M" mpirun -np "$1" --bind-to none lmp -in oo.in -var N "$N" -var withcompute "$2" -log none -screen none; } 2>&1 | tail -1
+  fi
+}
 printf "%-9s %-8s %-12s %-12s %-8s %-12s %-12s %-10s\n" N threads lammps_s granxtal_s ratio lammps_MiB gx_MiB max_diff
 for N in "${sizes[@]}"; do
   [ -f pack_$N.dump ] || lmp -in gen.in -var N "$N" -log none -screen none
-  t_with=$( { /usr/bin/time -f "%e %M" lmp -in oo.in -var N "$N" -var withcompute 1 -log none -screen none; } 2>&1 | tail -1)
-  t_without=$( { /usr/bin/time -f "%e %M" lmp -in oo.in -var N "$N" -var withcompute 0 -log none -screen none; } 2>&1 | tail -1)
-  lmp_s=$($PY -c "print(f'{float(\"${t_with% *}\") - float(\"${t_without% *}\"):.3f}')")
-  lmp_mib=$(( ${t_with#* } / 1024 ))
   for th in 1 2; do
-    out=$( { OMP_NUM_THREADS=$th /usr/bin/time -f "RSS %M" "$build/bin/analyze" pack_$N.dump --radius 0.5 --no-voronoi \
-             --timing -q --csv gx_$N.csv; } 2>&1 )
-    gx_s=$(echo "$out" | sed -n 's/.*metrics \([0-9.]*\) s.*/\1/p')
-    gx_mib=$(( $(echo "$out" | sed -n 's/^RSS \([0-9]*\)/\1/p') / 1024 ))
+    lmp_times=(); lmp_mib=0
+    for r in $(seq "$repeat"); do
+      t_with=$(lmp_run $th 1); t_without=$(lmp_run $th 0)
+      lmp_times+=("$($PY -c "print(f'{float(\"${t_with% *}\") - float(\"${t_without% *}\"):.3f}')")")
+      lmp_mib=$(( ${t_with#* } / 1024 ))
+    done
+    lmp_s=$(printf "%s\n" "${lmp_times[@]}" | best)
+    gx_times=()
+    for r in $(seq "$repeat"); do
+      out=$( { OMP_NUM_THREADS=$th /usr/bin/time -f "RSS %M" "$build/bin/analyze" pack_$N.dump --radius 0.5 --no-voronoi \
+               --timing -q --csv gx_$N.csv; } 2>&1 )
+      gx_times+=("$(echo "$out" | sed -n 's/.*metrics \([0-9.]*\) s.*/\1/p')")
+      gx_mib=$(( $(echo "$out" | sed -n 's/^RSS \([0-9]*\)/\1/p') / 1024 ))
+    done
+    gx_s=$(printf "%s\n" "${gx_times[@]}" | best)
     diff=-
     if [ "$N" -le 100000 ] && [ $th -eq 1 ]; then
       lmp -in oo.in -var N "$N" -var withcompute 1 -var dumpout 1 -log none -screen none

@@ -20,7 +20,7 @@ inline int run_main(const char* tool, const std::function<int()>& body) {
   try {
     return body();
   } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return 0;  // --help
+    if (e.get_exit_code() == 0) return 0;  // --help raised outside parse_or_help: nothing to print
     std::cerr << tool << ": usage error: " << e.what() << " (try --help)\n";
     return kExitUsage;
   } catch (const UsageError& e) {
@@ -38,6 +38,19 @@ inline int run_main(const char* tool, const std::function<int()>& body) {
   } catch (const std::exception& e) {
     std::cerr << tool << ": error: " << e.what() << "\n";
     return kExitRuntime;
+  }
+}
+
+// Parses the command line; --help / --version print their text on stdout and return false (the
+// caller then returns kExitOk). Other parse errors propagate to run_main (exit 2).
+inline bool parse_or_help(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+    return true;
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() != 0) throw;
+    app.exit(e);
+    return false;
   }
 }
 

@@ -3,6 +3,7 @@
 // distances must agree exactly (including the (distance, index) tie rule).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "gx/ana/neighbours.hpp"
@@ -160,6 +161,82 @@ TEST(Neighbours, CoincidentDetected) {
   nl.compute(p, Container{});
   EXPECT_EQ(nl.first_coincident(), 17);
   EXPECT_EQ(nl.neighbours(17)[0], 50);
+  EXPECT_EQ(nl.coincident_rows(), (std::vector<int32_t>{17, 50}));
+  // Spatial layout without distances: the same rows, as row numbers.
+  NeighbourList sp(12);
+  sp.compute_spatial(p, Container{}, false);
+  EXPECT_TRUE(sp.dist2().empty());
+  ASSERT_EQ(sp.coincident_rows().size(), 2u);
+  std::vector<int32_t> in{sp.order()[sp.coincident_rows()[0]], sp.order()[sp.coincident_rows()[1]]};
+  std::sort(in.begin(), in.end());
+  EXPECT_EQ(in, (std::vector<int32_t>{17, 50}));
+  EXPECT_EQ(sp.first_coincident(), sp.coincident_rows()[0]);
+  // No coincidence: none listed.
+  NeighbourList ok(12);
+  ok.compute_spatial(random_points(50, Vec3::Zero(), Vec3(3, 3, 3), 8), Container{}, false);
+  EXPECT_TRUE(ok.coincident_rows().empty());
+  EXPECT_EQ(ok.first_coincident(), -1);
+}
+
+// compute_spatial gives the same lists as compute (and so as the oracle), laid out in its spatial
+// order: row a is particle order()[a] and ids are row numbers.
+void expect_spatial_same(const Vec3List& pos, const Container& c, int k, bool random_input = false) {
+  NeighbourList nl(k), sp(k);
+  nl.compute(pos, c);
+  sp.compute_spatial(pos, c);
+  ASSERT_TRUE(sp.spatial());
+  ASSERT_FALSE(nl.spatial());
+  const auto& order = sp.order();
+  ASSERT_EQ(order.size(), pos.size());
+  std::vector<int> seen(pos.size(), 0);
+  for (int32_t o : order) ++seen.at(o);
+  for (int v : seen) ASSERT_EQ(v, 1);  // a permutation
+  std::size_t bad = 0;
+  for (std::size_t a = 0; a < pos.size(); ++a)
+    for (int t = 0; t < k; ++t) {
+      const std::size_t i = order[a];
+      if (order[sp.neighbours(a)[t]] != nl.neighbours(i)[t] || sp.distances2(a)[t] != nl.distances2(i)[t]) ++bad;
+    }
+  EXPECT_EQ(bad, 0u);
+  if (!random_input) return;
+  // Spatial order is local: consecutive rows are mostly close (Morton order of cells), unlike
+  // random input order.
+  double mean_step = 0;
+  for (std::size_t a = 1; a < pos.size(); ++a) mean_step += (pos[order[a]] - pos[order[a - 1]]).norm();
+  mean_step /= static_cast<double>(pos.size() - 1);
+  double mean_input = 0;
+  for (std::size_t a = 1; a < pos.size(); ++a) mean_input += (pos[a] - pos[a - 1]).norm();
+  mean_input /= static_cast<double>(pos.size() - 1);
+  EXPECT_LT(mean_step, 0.5 * mean_input);
+}
+
+TEST(Neighbours, SpatialLayoutMatchesInputLayout) {
+  const Vec3 lo(-1, 0, 2), hi(7, 5, 8);
+  const auto p = random_points(2000, lo, hi, 11);
+  expect_spatial_same(p, Container{}, 12, true);
+  expect_spatial_same(p, Container::make_box(lo, hi, {true, true, true}), 12, true);
+  expect_spatial_same(p, Container::make_box(lo, hi, {true, false, true}), 7);
+  auto q = random_points(600, Vec3::Zero(), Vec3(6, 6, 6), 12);
+  for (std::size_t i = 0; i < q.size(); i += 3) q[i][1] += 6.0 * ((i % 2) ? 1 : -2);  // outside the box
+  expect_spatial_same(q, Container::make_box(Vec3::Zero(), Vec3(6, 6, 6), {true, true, true}), 12);
+  // Exact ties (integer lattice): the tie order by input index is kept.
+  Vec3List lat;
+  for (int i = 0; i < 9; ++i)
+    for (int j = 0; j < 8; ++j)
+      for (int k = 0; k < 7; ++k) lat.emplace_back(i, j, k);
+  expect_spatial_same(lat, Container{}, 12);
+  expect_spatial_same(lat, Container::make_box(Vec3(-0.5, -0.5, -0.5), Vec3(8.5, 7.5, 6.5), {true, true, true}), 18);
+}
+
+TEST(Neighbours, DenseBoxBlockPathMatchesOracle) {
+  // A large periodic box (>= 7 cells per axis: blocks without minimum-image work in the interior,
+  // wrapped blocks at the faces), some raw coordinates outside the box, and an open box.
+  const Vec3 lo(0, 0, 0), hi(14, 13, 12);
+  auto p = random_points(4000, lo, hi, 13);
+  expect_same_as_oracle(p, Container::make_box(lo, hi, {true, true, true}), 12);
+  for (std::size_t i = 0; i < p.size(); i += 97) p[i][2] += 12.0;
+  expect_same_as_oracle(p, Container::make_box(lo, hi, {true, true, true}), 12);
+  expect_same_as_oracle(p, Container::make_box(lo, hi, {false, true, false}), 12);
 }
 
 TEST(Neighbours, BadInputThrows) {

@@ -377,3 +377,133 @@ TEST(Voronoi, NearDegenerateLatticeStillTiles) {
     EXPECT_NEAR(sum / std::pow(4 * a, 3), 1.0, 1e-10) << noise;
   }
 }
+
+namespace {
+// Dense random packing (random sequential addition on a grid of trial points, then jitter):
+// many cells, quick to build, generic positions.
+Vec3List dense_random(const Vec3& lo, const Vec3& hi, double spacing, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-0.35, 0.35);
+  Vec3List p;
+  for (double z = lo.z() + 0.5 * spacing; z < hi.z(); z += spacing)
+    for (double y = lo.y() + 0.5 * spacing; y < hi.y(); y += spacing)
+      for (double x = lo.x() + 0.5 * spacing; x < hi.x(); x += spacing)
+        p.push_back(Vec3(x + u(rng) * spacing, y + u(rng) * spacing, z + u(rng) * spacing));
+  return p;
+}
+}  // namespace
+
+TEST(Voronoi, FastClipperMatchesFaceClipperOnDenseRandomPackings) {
+  // The fast path (FastCell, two-stage candidates) against the face-list ConvexCell by shells
+  // (option face_clipper; an independent clipper and neighbour search): volumes to 1e-10
+  // relative (both exact up to rounding, ~1e-14 seen), identical face counts, and the tiling
+  // identity (sum of cells = box volume, 1e-10 relative). ~2000 cells per geometry.
+  const Vec3 lo(0, 0, 0), hi(13, 12, 11);
+  const Vec3List p = dense_random(lo, hi, 0.85, 21);
+  ASSERT_GT(p.size(), 2000u);
+  std::vector<double> r(p.size(), 0.3);
+  for (auto per : {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, true, true},
+                   std::array<bool, 3>{false, true, false}}) {
+    const Container c = Container::make_box(lo, hi, per);
+    VoronoiCells fast;
+    fast.compute(p, r, c);
+    VoronoiOptions fo;
+    fo.face_clipper = true;
+    VoronoiCells ref(fo);
+    ref.compute(p, r, c);
+    double sum = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      ASSERT_EQ(fast.status()[i], CellStatus::ok) << i;
+      ASSERT_EQ(ref.status()[i], CellStatus::ok) << i;
+      EXPECT_NEAR(fast.volume()[i], ref.volume()[i], 1e-10 * ref.volume()[i]) << i;
+      EXPECT_EQ(fast.num_faces()[i], ref.num_faces()[i]) << i;
+      sum += fast.volume()[i];
+    }
+    EXPECT_NEAR(sum / (13.0 * 12.0 * 11.0), 1.0, 1e-10);
+    EXPECT_EQ(fast.robust_fallbacks(), 0u);
+  }
+  // Cylinder with lid and with an estimated top.
+  const double R = 5.5;
+  Vec3List q;
+  for (const auto& x : dense_random(Vec3(-R, -R, 0), Vec3(R, R, 9), 0.85, 22))
+    if (std::hypot(x.x(), x.y()) < R - 0.2 && x.z() > 0.1 && x.z() < 8.9) q.push_back(x);
+  std::vector<double> rq(q.size(), 0.3);
+  for (bool lid : {true, false}) {
+    Container c = Container::make_cylinder(R);
+    if (lid) c.cylinder.lid_z = 9.0;
+    VoronoiCells fast;
+    fast.compute(q, rq, c);
+    VoronoiOptions fo;
+    fo.face_clipper = true;
+    VoronoiCells ref(fo);
+    ref.compute(q, rq, c);
+    double sum = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      ASSERT_EQ(fast.status()[i], ref.status()[i]) << i;
+      EXPECT_NEAR(fast.volume()[i], ref.volume()[i], 1e-10 * ref.volume()[i]) << i;
+      EXPECT_EQ(fast.num_faces()[i], ref.num_faces()[i]) << i;
+      sum += fast.volume()[i];
+    }
+    const int ns = fast.cylinder_segments();
+    const double prism = ns * R * R * std::tan(kPi / ns) * fast.top_plane_z();
+    EXPECT_NEAR(sum / prism, 1.0, 1e-10) << lid;
+  }
+}
+
+TEST(Voronoi, FaceCountsAndStatusDoNotDependOnStoringFaceLists) {
+  // Without store_neighbours the fast path takes status and face counts straight from the cell
+  // (FastCell::summary); with it, from the face list. Both must agree exactly, and the stored
+  // list of a cell has num_faces entries (walls merged per label). Cylinder with an estimated
+  // top (estimated_boundary cells, several wall labels) and a periodic box.
+  const double R = 3.5;
+  Vec3List q;
+  for (const auto& x : dense_random(Vec3(-R, -R, 0), Vec3(R, R, 5), 0.85, 31))
+    if (std::hypot(x.x(), x.y()) < R - 0.2 && x.z() > 0.1 && x.z() < 4.9) q.push_back(x);
+  std::vector<double> rq(q.size(), 0.3);
+  Container cyl = Container::make_cylinder(R);
+  const Container box = Container::make_box(Vec3(-R, -R, 0), Vec3(R, R, 5), {true, false, true});
+  for (const Container& c : {cyl, box}) {
+    VoronoiCells plain;
+    plain.compute(q, rq, c);
+    VoronoiOptions so;
+    so.store_neighbours = true;
+    VoronoiCells stored(so);
+    stored.compute(q, rq, c);
+    std::size_t estimated = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      ASSERT_EQ(plain.status()[i], stored.status()[i]) << i;
+      EXPECT_EQ(plain.num_faces()[i], stored.num_faces()[i]) << i;
+      EXPECT_EQ(plain.num_faces()[i], stored.neighbour_offsets()[i + 1] - stored.neighbour_offsets()[i]) << i;
+      if (std::isfinite(plain.volume()[i])) EXPECT_EQ(plain.volume()[i], stored.volume()[i]) << i;
+      estimated += plain.status()[i] == CellStatus::estimated_boundary ? 1 : 0;
+    }
+    if (c.kind == Container::Kind::cylinder) EXPECT_GT(estimated, 0u);
+    EXPECT_EQ(plain.count(CellStatus::failed), 0u);
+  }
+}
+
+TEST(Voronoi, SparseRegionsAndIsolatedPointsMatchBruteForce) {
+  // A dense slab plus a few isolated points far above it: their cells (and the slab's top
+  // cells) reach far beyond the first candidate radius, so the shells of the second stage
+  // do the work. Brute force: every bisector.
+  const Vec3 lo(0, 0, 0), hi(8, 8, 30);
+  Vec3List p = dense_random(lo, Vec3(8, 8, 4), 0.8, 23);
+  p.push_back(Vec3(4, 4, 20));
+  p.push_back(Vec3(1, 7, 27));
+  p.push_back(Vec3(6.5, 0.5, 12));
+  std::vector<double> r(p.size(), 0.3);
+  for (auto per : {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, true, false}}) {
+    VoronoiCells v;
+    v.compute(p, r, Container::make_box(lo, hi, per));
+    double sum = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      ASSERT_EQ(v.status()[i], CellStatus::ok) << i;
+      sum += v.volume()[i];
+      if (i % 5 == 0 || i + 3 >= p.size()) {
+        const double vb = brute_cell(p, i, lo, hi, per);
+        EXPECT_NEAR(v.volume()[i], vb, 1e-10 * vb) << i;
+      }
+    }
+    EXPECT_NEAR(sum / (8.0 * 8.0 * 30.0), 1.0, 1e-10);
+  }
+}

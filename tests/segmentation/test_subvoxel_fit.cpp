@@ -101,3 +101,26 @@ TEST(SphereFitter, RecoversRenderedTouchingPair) {
     EXPECT_LT(fits[b].rms, 2.5);  // noise sd 2 + quantisation 0.29
   }
 }
+
+// `active`: inactive beads are returned unchanged; an active one is fitted as without the mask.
+TEST(SphereFitter, ActiveMaskFitsOnlyFlaggedBeads) {
+  gx::seg::Volume v;
+  v.nx = 64; v.ny = v.nz = 32;
+  v.data.resize(v.size());
+  const gx::Vec3 c1(15.3, 16.7, 15.55), c2(45.6, 15.2, 16.1);
+  for (int k = 0; k < v.nz; ++k)
+    for (int j = 0; j < v.ny; ++j)
+      for (int i = 0; i < v.nx; ++i)
+        v.at(i, j, k) = float(80 + 90 * (blurred_ball((gx::Vec3(i, j, k) - c1).norm(), 7.0, 1.0) +
+                                         blurred_ball((gx::Vec3(i, j, k) - c2).norm(), 7.0, 1.0)));
+  gx::seg::SphereFit a, b;
+  a.centre = gx::Vec3(15, 17, 16); b.centre = gx::Vec3(46, 15, 16);
+  a.radius = b.radius = 6.8; a.sigma = b.sigma = 1.2; a.fg = b.fg = 160; a.bg = b.bg = 85;
+  const std::vector<char> only_second{0, 1};
+  auto fits = gx::seg::SphereFitter(20, 1).compute(v, gx::seg::FitDomain{}, {a, b}, &only_second);
+  EXPECT_EQ(fits[0].centre, a.centre);
+  EXPECT_EQ(fits[0].change, 0.0);
+  EXPECT_TRUE(fits[1].ok);
+  EXPECT_NEAR((fits[1].centre - c2).norm(), 0.0, 2e-3);
+  EXPECT_GT(fits[1].change, 0.3);
+}

@@ -112,3 +112,51 @@ TEST(VolumeIo, MetaImageAndAbsurdHeader) {
   }
   EXPECT_THROW(gx::seg::read_volume(tmp("flat.mha")), gx::InputError);
 }
+
+// Uncompressed NRRD / MetaImage z-ranges are read straight from the file (only those pages): the
+// values must equal the same pages of a whole-volume read; big-endian 16-bit data are byte-swapped.
+TEST(VolumeIo, RawZRangeReadsMatchWholeVolume) {
+  const int nx = 5, ny = 4, nz = 6;
+  auto value = [](int i, int j, int k) { return uint16_t(1000 * k + 37 * j + i + 300); };
+  auto write_u16 = [&](std::ostream& f, bool big) {
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          const uint16_t x = value(i, j, k);
+          const char lo = char(x & 0xff), hi = char(x >> 8);
+          if (big) { f.put(hi); f.put(lo); } else { f.put(lo); f.put(hi); }
+        }
+  };
+  {
+    std::ofstream f(tmp("z.nrrd"), std::ios::binary);
+    f << "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 5 4 6\nspacings: 0.1 0.1 0.1\nendian: big\nencoding: raw\n\n";
+    write_u16(f, true);
+  }
+  {
+    std::ofstream f(tmp("z.mhd"));
+    f << "ObjectType = Image\nNDims = 3\nDimSize = 5 4 6\nElementType = MET_USHORT\nBinaryDataByteOrderMSB = False\nElementDataFile = z.raw\n";
+    std::ofstream r(tmp("z.raw"), std::ios::binary);
+    write_u16(r, false);
+  }
+  {
+    std::ofstream f(tmp("z.mha"), std::ios::binary);
+    f << "ObjectType = Image\nNDims = 3\nDimSize = 5 4 6\nElementType = MET_USHORT\nElementDataFile = LOCAL\n";
+    write_u16(f, false);
+  }
+  for (const char* name : {"z.nrrd", "z.mhd", "z.mha"}) {
+    const auto whole = gx::seg::read_volume(tmp(name));
+    gx::seg::ReadVolumeOptions o;
+    o.z_begin = 2;
+    o.z_end = 5;
+    const auto part = gx::seg::read_volume(tmp(name), o);
+    ASSERT_EQ(part.nz, 3) << name;
+    EXPECT_EQ(part.z0, 2);
+    EXPECT_EQ(part.nz_total, nz);
+    for (int k = 0; k < part.nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          EXPECT_EQ(whole.at(i, j, k + 2), float(value(i, j, k + 2))) << name;
+          EXPECT_EQ(part.at(i, j, k), float(value(i, j, k + 2))) << name;
+        }
+  }
+}

@@ -7,10 +7,16 @@
 // every other axis (and every cylinder) is open: walls are not particles, no images are made.
 // Not symmetric: j in N_k(i) does not imply i in N_k(j).
 //
-// Algorithm: uniform cell grid over the data (periodic axes: over the box), particles sorted by
-// cell (spatial locality), then per particle an expanding search over Chebyshev shells of cells
-// until the k-th distance is strictly below the distance to the unsearched region, so the result
-// is exact (identical to the brute-force oracle). Memory linear in N. OpenMP over particles.
+// Algorithm: uniform cell grid over the data (periodic axes: over the box, about 3 particles per
+// cell), particles sorted by the Morton (Z-order) key of their cell (spatial locality: cells are
+// contiguous, and nearby cells are mostly nearby in memory). Per cell, the particles of its 3x3x3
+// block are gathered once into a contiguous buffer; for each particle of the cell all squared
+// distances to the buffer are computed in one vectorisable loop, the candidates strictly inside
+// a radius known to be complete are kept and the k best selected, exact when the k-th distance is
+// strictly below the distance to the unsearched region. Otherwise (free surfaces, sparse regions,
+// tiny periodic grids) an expanding search over Chebyshev shells of cells, with the same
+// certainty test. Either way the result is identical to the brute-force oracle (same distance
+// expression, same (d2, index) order). Memory linear in N. OpenMP over cells.
 // Units: those of the positions.
 #pragma once
 #include <cstddef>
@@ -44,6 +50,19 @@ class NeighbourList {
   // with a non-positive edge. Coincident particles are allowed here (distance 0): callers that
   // need bond directions check min_distance2().
   void compute(const Vec3List& positions, const Container& container);
+  // The same lists, laid out in the search's spatial order instead of the input order: row a is
+  // particle order()[a], and neighbour ids are row numbers (order()[id] is the input index).
+  // The neighbour sequence of every particle (its tie order by input index included) is the one
+  // compute() gives. For passes over all particles: neighbours are close in memory, and no
+  // N-sized scatter into input order is paid.
+  // with_distances = false: ids only (dist2() empty, distances2() must not be used;
+  // first_coincident() and coincident_rows() still work), for callers that need only the ids
+  // (saves N x k doubles of memory traffic).
+  void compute_spatial(const Vec3List& positions, const Container& container, bool with_distances = true);
+  // True after compute_spatial (rows and ids in spatial order), false after compute.
+  bool spatial() const { return spatial_; }
+  // Spatial order of the last compute / compute_spatial: order()[a] = input index of row a.
+  const std::vector<int32_t>& order() const { return order_; }
 
   int k() const { return k_; }
   std::size_t size() const { return n_; }
@@ -54,8 +73,12 @@ class NeighbourList {
   const std::vector<int32_t>& ids() const { return ids_; }      // N x k, row-major
   const std::vector<double>& dist2() const { return dist2_; }   // N x k, row-major
   const Periodicity& periodicity() const { return per_; }
-  // First particle i (lowest index) whose nearest neighbour is at distance 0, or -1.
+  // First row i (lowest row number; the input index unless spatial()) whose nearest neighbour
+  // is at distance 0, or -1.
   int64_t first_coincident() const;
+  // All rows (ascending, numbered as the rows of this list) whose nearest neighbour is at
+  // distance 0; after compute / compute_spatial only (not for permuted() lists).
+  const std::vector<int32_t>& coincident_rows() const;
   // The same list for particles renumbered by order (new index a = old index order[a]): rows
   // reordered and ids renamed, neighbour sequence (and so the tie order) unchanged.
   // with_distances = false: ids only (dist2() empty, distances2() must not be used,
@@ -64,8 +87,13 @@ class NeighbourList {
   NeighbourList permuted(const std::vector<int32_t>& order, bool with_distances = true) const;
 
  private:
+  void run(const Vec3List& positions, const Container& container, bool spatial, bool with_distances);
   int k_;
+  bool spatial_ = false;
   std::size_t n_ = 0;
+  std::vector<int32_t> order_;
+  std::vector<int32_t> zero_rows_;
+  bool zero_rows_valid_ = false;
   Periodicity per_;
   std::vector<int32_t> ids_;
   std::vector<double> dist2_;

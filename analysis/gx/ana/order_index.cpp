@@ -23,6 +23,43 @@ inline double dot(const double* ar, const double* ai, const double* br, const do
   for (int m = 1; m <= l; ++m) s += 2.0 * (ar[m] * br[m] + ai[m] * bi[m]);
   return s;
 }
+
+// S6 / f6 pass over all particles; L > 0 fixes the degree at compile time (unrolled; the same
+// operations in the same order as the run-time form, so the same values).
+template <int L>
+void cos_simi_pass(const NeighbourList& nl, const double* re, const double* im, const double* inv_norm, int l,
+                   double threshold, std::vector<double>& s_out, std::vector<int32_t>& c_out,
+                   std::vector<double>& f_out) {
+  const std::size_t n = nl.size();
+  const int k = nl.k();
+  const int ll = L > 0 ? L : l;
+  const std::size_t w = ll + 1;
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const int32_t* nb = nl.neighbours(i);
+    const double* ar = re + i * w;
+    const double* ai = im + i * w;
+    const double ni = inv_norm[i];
+    double s = 0;
+    int c = 0;
+    for (int t = 0; t < k; ++t) {
+      const std::size_t j = nb[t];
+      double cs = 0.0;
+      if (ni != 0.0 && inv_norm[j] != 0.0) {
+        const double* br = re + j * w;
+        const double* bi = im + j * w;
+        double d = ar[0] * br[0] + ai[0] * bi[0];
+        for (int m = 1; m <= ll; ++m) d += 2.0 * (ar[m] * br[m] + ai[m] * bi[m]);
+        cs = d * ni * inv_norm[j];
+      }
+      s += cs;
+      if (cs > threshold) ++c;
+    }
+    s_out[i] = s;
+    c_out[i] = c;
+    f_out[i] = static_cast<double>(c) / k;
+  }
+}
 }  // namespace
 
 double cos_simi(const Steinhardt& st, int l, std::size_t i, std::size_t j) {
@@ -49,34 +86,31 @@ void OrderIndex::compute(const NeighbourList& nl, const Steinhardt& st) {
   const int l = l_;
   const std::size_t w = l + 1;
   const int k = nl.k();
-  std::vector<double> inv_norm(n);
+  std::vector<double> inv_norm;
+  k_ = k;
+  // Output arrays zero-filled concurrently (no serial fill phase).
+#pragma omp parallel sections
+  {
+#pragma omp section
+    inv_norm.assign(n, 0.0);
+#pragma omp section
+    s_.assign(n, 0.0);
+#pragma omp section
+    f_.assign(n, 0.0);
+#pragma omp section
+    conn_.assign(n, 0);
+  }
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const double nn = norm_of(&re[i * w], &im[i * w], l, Q[i]);
     inv_norm[i] = nn > 0 ? 1.0 / nn : 0.0;
   }
-  k_ = k;
-  s_.assign(n, 0.0);
-  f_.assign(n, 0.0);
-  conn_.assign(n, 0);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const int32_t* nb = nl.neighbours(i);
-    double s = 0;
-    int c = 0;
-    for (int t = 0; t < k; ++t) {
-      const std::size_t j = nb[t];
-      double cs = 0.0;
-      if (inv_norm[i] != 0.0 && inv_norm[j] != 0.0) {
-        cs = dot(&re[i * w], &im[i * w], &re[j * w], &im[j * w], l) * inv_norm[i] * inv_norm[j];
-      }
-      s += cs;
-      if (cs > threshold_) ++c;
-    }
-    s_[i] = s;
-    conn_[i] = c;
-    f_[i] = static_cast<double>(c) / k;
-  }
+  if (l == 6)
+    cos_simi_pass<6>(nl, re.data(), im.data(), inv_norm.data(), l, threshold_, s_, conn_, f_);
+  else if (l == 4)
+    cos_simi_pass<4>(nl, re.data(), im.data(), inv_norm.data(), l, threshold_, s_, conn_, f_);
+  else
+    cos_simi_pass<0>(nl, re.data(), im.data(), inv_norm.data(), l, threshold_, s_, conn_, f_);
 }
 
 double OrderIndex::F6(const std::vector<uint8_t>& included) const {

@@ -1,5 +1,7 @@
 #include "gx/ana/spherical_harmonics.hpp"
 
+#include <emmintrin.h>
+
 #include <cmath>
 #include <string>
 
@@ -132,6 +134,69 @@ void legendre_coefficients(int l, int m, double* c) {
 SphericalHarmonics46::SphericalHarmonics46() {
   for (int m = 0; m <= 4; ++m) legendre_coefficients(4, m, c4_[m]);
   for (int m = 0; m <= 6; ++m) legendre_coefficients(6, m, c6_[m]);
+}
+
+void SphericalHarmonics46::accumulate_bonds(const double* x, const double* y, const double* z, int nb, double* r4,
+                                            double* i4, double* r6, double* i6) const {
+  __m128d a4r[5], a4i[5], a6r[7], a6i[7];
+  for (int m = 0; m < 5; ++m) a4r[m] = a4i[m] = _mm_setzero_pd();
+  for (int m = 0; m < 7; ++m) a6r[m] = a6i[m] = _mm_setzero_pd();
+  const auto C = [](double v) { return _mm_set1_pd(v); };
+  const auto mul = [](__m128d a, __m128d b) { return _mm_mul_pd(a, b); };
+  const auto add = [](__m128d a, __m128d b) { return _mm_add_pd(a, b); };
+  const auto sub = [](__m128d a, __m128d b) { return _mm_sub_pd(a, b); };
+  int t = 0;
+  for (; t + 2 <= nb; t += 2) {
+    const __m128d vx = _mm_loadu_pd(x + t), vy = _mm_loadu_pd(y + t), vz = _mm_loadu_pd(z + t);
+    __m128d cr[7], ci[7];  // (x + i y)^m, as the scalar form computes it
+    cr[1] = vx;
+    ci[1] = vy;
+    for (int m = 2; m <= 6; ++m) {
+      cr[m] = sub(mul(cr[m - 1], vx), mul(ci[m - 1], vy));
+      ci[m] = add(mul(cr[m - 1], vy), mul(ci[m - 1], vx));
+    }
+    const __m128d z2 = mul(vz, vz);
+    // Pbar_4^m and Pbar_6^m, the Horner forms of the scalar accumulate().
+    const __m128d p40 = add(C(c4_[0][0]), mul(z2, add(C(c4_[0][1]), mul(z2, C(c4_[0][2])))));
+    const __m128d p41 = mul(vz, add(C(c4_[1][0]), mul(z2, C(c4_[1][1]))));
+    const __m128d p42 = add(C(c4_[2][0]), mul(z2, C(c4_[2][1])));
+    const __m128d p43 = mul(vz, C(c4_[3][0]));
+    const __m128d p44 = C(c4_[4][0]);
+    const __m128d p60 =
+        add(C(c6_[0][0]), mul(z2, add(C(c6_[0][1]), mul(z2, add(C(c6_[0][2]), mul(z2, C(c6_[0][3])))))));
+    const __m128d p61 = mul(vz, add(C(c6_[1][0]), mul(z2, add(C(c6_[1][1]), mul(z2, C(c6_[1][2]))))));
+    const __m128d p62 = add(C(c6_[2][0]), mul(z2, add(C(c6_[2][1]), mul(z2, C(c6_[2][2])))));
+    const __m128d p63 = mul(vz, add(C(c6_[3][0]), mul(z2, C(c6_[3][1]))));
+    const __m128d p64 = add(C(c6_[4][0]), mul(z2, C(c6_[4][1])));
+    const __m128d p65 = mul(vz, C(c6_[5][0]));
+    const __m128d p66 = C(c6_[6][0]);
+    a4r[0] = add(a4r[0], p40);  // (x + iy)^0 = 1
+    a6r[0] = add(a6r[0], p60);
+    const __m128d p4[5] = {p40, p41, p42, p43, p44};
+    const __m128d p6[7] = {p60, p61, p62, p63, p64, p65, p66};
+    for (int m = 1; m <= 4; ++m) {
+      a4r[m] = add(a4r[m], mul(p4[m], cr[m]));
+      a4i[m] = add(a4i[m], mul(p4[m], ci[m]));
+    }
+    for (int m = 1; m <= 6; ++m) {
+      a6r[m] = add(a6r[m], mul(p6[m], cr[m]));
+      a6i[m] = add(a6i[m], mul(p6[m], ci[m]));
+    }
+  }
+  const auto lanes = [](__m128d v) {
+    double d[2];
+    _mm_storeu_pd(d, v);
+    return d[0] + d[1];
+  };
+  for (int m = 0; m <= 4; ++m) {
+    r4[m] += lanes(a4r[m]);
+    i4[m] += lanes(a4i[m]);
+  }
+  for (int m = 0; m <= 6; ++m) {
+    r6[m] += lanes(a6r[m]);
+    i6[m] += lanes(a6i[m]);
+  }
+  if (t < nb) accumulate(x[t], y[t], z[t], true, r4, i4, true, r6, i6);
 }
 
 std::complex<double> spherical_harmonic(int l, int m, const Vec3& v) {

@@ -85,6 +85,14 @@ class SphericalHarmonics46 {
     }
   }
 
+  // Sum over nb bonds (unit vectors x[t], y[t], z[t]) of Y_4^m and Y_6^m, added to r4/i4
+  // (m = 0..4) and r6/i6 (m = 0..6): the bond loop of eq 3 for both degrees at once, two bonds
+  // per SSE2 register (x86-64-v2 baseline). Summation order, fixed by the bond sequence: even
+  // bonds and odd bonds are summed separately in sequence order, then added (even + odd), the
+  // last bond of an odd count last. Same terms as accumulate(), differently rounded (~1e-16).
+  void accumulate_bonds(const double* x, const double* y, const double* z, int nb, double* r4, double* i4,
+                        double* r6, double* i6) const;
+
  private:
   double c4_[5][3] = {};  // c4_[m][j]: coefficient of z^((4-m)%2) (z^2)^j in Pbar_4^m
   double c6_[7][4] = {};

@@ -1,5 +1,7 @@
 #include "gx/ana/steinhardt.hpp"
 
+#include <smmintrin.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -94,15 +96,26 @@ void Steinhardt::compute(const NeighbourList& nl, const Vec3List& positions, con
     }
     w3j.push_back(std::move(e));
   }
-  Q_.assign(nl_count, std::vector<double>(n));
-  W_.assign(nl_count, std::vector<double>(n));
+  Q_.assign(nl_count, {});
+  W_.assign(nl_count, {});
   re_.assign(nl_count, {});
   im_.assign(nl_count, {});
-  for (int s = 0; s < nl_count; ++s)
-    if (keep_[s]) {
-      re_[s].assign(n * (ls_[s] + 1), 0.0);
-      im_[s].assign(n * (ls_[s] + 1), 0.0);
+  // The output arrays are zero-filled (and their pages first touched) concurrently, one array
+  // per thread at a time: a serial fill of ~150 MB would otherwise be a serial phase.
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int task = 0; task < 4 * nl_count; ++task) {
+    const int s = task % nl_count;
+    switch (task / nl_count) {  // the large q_lm arrays first
+      case 0:
+        if (keep_[s]) re_[s].assign(n * (ls_[s] + 1), 0.0);
+        break;
+      case 1:
+        if (keep_[s]) im_[s].assign(n * (ls_[s] + 1), 0.0);
+        break;
+      case 2: Q_[s].assign(n, 0.0); break;
+      default: W_[s].assign(n, 0.0); break;
     }
+  }
   std::atomic<int64_t> bad_i{-1};
   std::atomic<int64_t> bad_j{-1};
   const double inv_k = 1.0 / k;
@@ -115,17 +128,51 @@ void Steinhardt::compute(const NeighbourList& nl, const Vec3List& positions, con
     const std::size_t nc = sh.count();
     std::vector<double> ar(std::max<std::size_t>(nc, 28)), ai(std::max<std::size_t>(nc, 28));  // >= l = 6 layout (fast path)
     std::vector<double> fr(2 * lmax + 1), fi(2 * lmax + 1);  // q_lm for m = -l..l
-    std::vector<double> ux(k), uy(k), uz(k);                 // unit bond vectors of one particle
+    std::vector<double> ux(k), uy(k), uz(k), r2v(k);         // unit bond vectors of one particle
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      std::fill(ar.begin(), ar.end(), 0.0);
-      std::fill(ai.begin(), ai.end(), 0.0);
+      if (fast46) {  // only the l = 4, 6 columns are used
+        std::fill(ar.begin() + i4, ar.begin() + i4 + 5, 0.0);
+        std::fill(ai.begin() + i4, ai.begin() + i4 + 5, 0.0);
+        std::fill(ar.begin() + i6, ar.begin() + i6 + 7, 0.0);
+        std::fill(ai.begin() + i6, ai.begin() + i6 + 7, 0.0);
+      } else {
+        std::fill(ar.begin(), ar.end(), 0.0);
+        std::fill(ai.begin(), ai.end(), 0.0);
+      }
       const int32_t* nb = nl.neighbours(i);
       const Vec3& ri = positions[i];
       // Unit bond vectors first (the square roots and divisions of all k bonds pipeline), then
       // the harmonics; a zero bond is reported (and skipped) as before.
       int nbond = 0;
-      for (int t = 0; t < k; ++t) {
+      // Bonds two at a time (SSE2/4.1): the scalar expression below, lane by lane. A pair with a
+      // zero bond falls through to the scalar loop, which reports it.
+      int t0 = 0;
+      for (; t0 + 2 <= k; t0 += 2) {
+        const Vec3& ra = positions[nb[t0]];
+        const Vec3& rb = positions[nb[t0 + 1]];
+        __m128d dx = _mm_sub_pd(_mm_set_pd(rb[0], ra[0]), _mm_set1_pd(ri[0]));
+        __m128d dy = _mm_sub_pd(_mm_set_pd(rb[1], ra[1]), _mm_set1_pd(ri[1]));
+        __m128d dz = _mm_sub_pd(_mm_set_pd(rb[2], ra[2]), _mm_set1_pd(ri[2]));
+        constexpr int kRound = _MM_FROUND_CUR_DIRECTION | _MM_FROUND_NO_EXC;  // = std::nearbyint
+        if (per.periodic[0])
+          dx = _mm_sub_pd(dx, _mm_mul_pd(_mm_set1_pd(per.edges[0]),
+                                         _mm_round_pd(_mm_mul_pd(dx, _mm_set1_pd(inv_edge[0])), kRound)));
+        if (per.periodic[1])
+          dy = _mm_sub_pd(dy, _mm_mul_pd(_mm_set1_pd(per.edges[1]),
+                                         _mm_round_pd(_mm_mul_pd(dy, _mm_set1_pd(inv_edge[1])), kRound)));
+        if (per.periodic[2])
+          dz = _mm_sub_pd(dz, _mm_mul_pd(_mm_set1_pd(per.edges[2]),
+                                         _mm_round_pd(_mm_mul_pd(dz, _mm_set1_pd(inv_edge[2])), kRound)));
+        const __m128d r2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
+        if (_mm_movemask_pd(_mm_cmpgt_pd(r2, _mm_setzero_pd())) != 3) break;  // a zero (or NaN) bond
+        _mm_storeu_pd(ux.data() + nbond, dx);
+        _mm_storeu_pd(uy.data() + nbond, dy);
+        _mm_storeu_pd(uz.data() + nbond, dz);
+        _mm_storeu_pd(r2v.data() + nbond, r2);
+        nbond += 2;
+      }
+      for (int t = t0; t < k; ++t) {
         const Vec3& rj = positions[nb[t]];
         double d[3] = {rj[0] - ri[0], rj[1] - ri[1], rj[2] - ri[2]};
         for (int a = 0; a < 3; ++a)
@@ -136,18 +183,41 @@ void Steinhardt::compute(const NeighbourList& nl, const Vec3List& positions, con
           if (bad_i.compare_exchange_strong(expected, static_cast<int64_t>(i))) bad_j = nb[t];
           continue;
         }
-        const double inv = 1.0 / std::sqrt(r2);
-        ux[nbond] = d[0] * inv;
-        uy[nbond] = d[1] * inv;
-        uz[nbond] = d[2] * inv;
+        ux[nbond] = d[0];
+        uy[nbond] = d[1];
+        uz[nbond] = d[2];
+        r2v[nbond] = r2;
         ++nbond;
       }
-      for (int t = 0; t < nbond; ++t) {
-        if (fast46)
-          sh46.accumulate(ux[t], uy[t], uz[t], do4, ar.data() + i4, ai.data() + i4, do6, ar.data() + i6,
-                          ai.data() + i6);
-        else
-          sh.accumulate(ux[t], uy[t], uz[t], ar.data(), ai.data(), want.data());
+      // Normalise: u = d * (1 / sqrt(r2)), two bonds at a time (IEEE sqrt and division: the
+      // same values as the scalar expression).
+      {
+        int t = 0;
+        const __m128d one = _mm_set1_pd(1.0);
+        for (; t + 2 <= nbond; t += 2) {
+          const __m128d inv = _mm_div_pd(one, _mm_sqrt_pd(_mm_loadu_pd(r2v.data() + t)));
+          _mm_storeu_pd(ux.data() + t, _mm_mul_pd(_mm_loadu_pd(ux.data() + t), inv));
+          _mm_storeu_pd(uy.data() + t, _mm_mul_pd(_mm_loadu_pd(uy.data() + t), inv));
+          _mm_storeu_pd(uz.data() + t, _mm_mul_pd(_mm_loadu_pd(uz.data() + t), inv));
+        }
+        for (; t < nbond; ++t) {
+          const double inv = 1.0 / std::sqrt(r2v[t]);
+          ux[t] *= inv;
+          uy[t] *= inv;
+          uz[t] *= inv;
+        }
+      }
+      if (do4 && do6) {  // both degrees (the paper's set): two bonds per SSE2 register
+        sh46.accumulate_bonds(ux.data(), uy.data(), uz.data(), nbond, ar.data() + i4, ai.data() + i4, ar.data() + i6,
+                              ai.data() + i6);
+      } else {
+        for (int t = 0; t < nbond; ++t) {
+          if (fast46)
+            sh46.accumulate(ux[t], uy[t], uz[t], do4, ar.data() + i4, ai.data() + i4, do6, ar.data() + i6,
+                            ai.data() + i6);
+          else
+            sh.accumulate(ux[t], uy[t], uz[t], ar.data(), ai.data(), want.data());
+        }
       }
       for (int s = 0; s < nl_count; ++s) {
         const int l = ls_[s];

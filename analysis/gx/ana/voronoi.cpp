@@ -4,11 +4,16 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <string>
 #include <type_traits>
 
 #include "gx/errors.hpp"
+
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace gx::ana {
 
@@ -254,281 +259,390 @@ double ConvexCell::face_distance(int f) const {
   return best;
 }
 
-
 // ---------------------------------------------------------------------------------------------
-// DualCell: the fast clipper. The cell is stored by its dual: planes, and one triangle (three
-// plane indices, counter-clockwise seen from outside) per polyhedron vertex, with the three
-// neighbouring triangles across its edges. A cut removes the triangles whose vertex is strictly
-// outside, walks the boundary of the removed patch and fans it to the new plane: the work is
-// local apart from one dot product per vertex. A vertex where more than three faces meet
-// (lattices) is several triangles at one point, so degenerate cells need no special case.
-// Any inconsistency (the removed patch is not a disk) reports failed(); the caller then redoes
-// the cell with the face-list ConvexCell.
+// FastCell: the fast clipper (the dual representation of Ray, Sokolov, Lefebvre & Levy 2018,
+// "Meshless Voronoi on the GPU", and of geogram's ConvexCell). The cell is stored as its planes
+// and one triangle per polyhedron vertex: three plane indices, counter-clockwise seen from
+// outside, the three neighbouring triangles across its edges (slot i: the edge p[i] -> p[i+1])
+// and the cached vertex position. Arrays are structures of arrays, so that the one pass every
+// plane costs (a signed distance per vertex) runs two vertices per SSE2 instruction. A cut
+// removes the triangles whose vertex lies strictly outside, reads the boundary of the removed
+// patch off their edges (one "next plane" entry per boundary edge), and fans that loop to the
+// new plane; new vertices are interpolated on the cut edges. A vertex where more than three
+// faces meet (lattices) is several triangles at one point, so degenerate cells need no special
+// case. Any inconsistency (the removed patch is not a disk) reports failed(); the caller then
+// redoes the cell with the face-list ConvexCell. Storage is per thread and only grows.
 namespace {
 
 constexpr int kNext3[3] = {1, 2, 0};
 
-class DualCell {
+class FastCell {
  public:
+  FastCell() { grow(256, 128); }
+
   void init_box(const Vec3& lo, const Vec3& hi, const std::array<int64_t, 6>& labels, double eps) {
     eps_ = eps;
     empty_ = failed_ = false;
-    planes_.clear();
     // Planes -x +x -y +y -z +z as n.x <= h.
     for (int a = 0; a < 3; ++a) {
-      Vec3 n = Vec3::Zero();
-      n[a] = -1;
-      planes_.push_back({n, -lo[a], labels[2 * a]});
-      n[a] = 1;
-      planes_.push_back({n, hi[a], labels[2 * a + 1]});
+      for (int sgn = 0; sgn < 2; ++sgn) {
+        const int p = 2 * a + sgn;
+        pnx_[p] = pny_[p] = pnz_[p] = 0;
+        (a == 0 ? pnx_ : a == 1 ? pny_ : pnz_)[p] = sgn ? 1.0 : -1.0;
+        ph_[p] = sgn ? hi[a] : -lo[a];
+        plab_[p] = labels[p];
+      }
     }
-    tris_.clear();
-    free_.clear();
+    np_ = 6;
     // The cube's 8 vertex triangles and their neighbours, built once.
     struct Table {
-      int p[8][3];
-      int nb[8][3];
+      uint16_t p[8][3];
+      uint16_t nb[8][3];
       Table() {
         for (int k = 0; k < 8; ++k) {
           const int px = (k & 1) ? 1 : 0, py = (k & 2) ? 3 : 2, pz = (k & 4) ? 5 : 4;
           // Counter-clockwise seen from outside: det(n_a, n_b, n_c) > 0 for the axis normals.
           const int sgn = ((k & 1) ? 1 : -1) * ((k & 2) ? 1 : -1) * ((k & 4) ? 1 : -1);
-          p[k][0] = px;
-          p[k][1] = sgn > 0 ? py : pz;
-          p[k][2] = sgn > 0 ? pz : py;
+          p[k][0] = static_cast<uint16_t>(px);
+          p[k][1] = static_cast<uint16_t>(sgn > 0 ? py : pz);
+          p[k][2] = static_cast<uint16_t>(sgn > 0 ? pz : py);
         }
         for (int t = 0; t < 8; ++t)
           for (int i = 0; i < 3; ++i) {
             const int a = p[t][i], b = p[t][(i + 1) % 3];
             for (int u = 0; u < 8; ++u)
               for (int j = 0; j < 3; ++j)
-                if (p[u][j] == b && p[u][(j + 1) % 3] == a) nb[t][i] = u;
+                if (p[u][j] == b && p[u][(j + 1) % 3] == a) nb[t][i] = static_cast<uint16_t>(u << 2 | j);
           }
       }
     };
     static const Table table;
-    tris_.resize(8);
+    max_r2_ = 0;
     for (int k = 0; k < 8; ++k) {
-      Tri& t = tris_[k];
-      t.v = Vec3((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(), (k & 4) ? hi.z() : lo.z());
+      vx_[k] = (k & 1) ? hi.x() : lo.x();
+      vy_[k] = (k & 2) ? hi.y() : lo.y();
+      vz_[k] = (k & 4) ? hi.z() : lo.z();
+      r2_[k] = vx_[k] * vx_[k] + vy_[k] * vy_[k] + vz_[k] * vz_[k];
+      max_r2_ = std::max(max_r2_, r2_[k]);
       for (int i = 0; i < 3; ++i) {
-        t.p[i] = table.p[k][i];
-        t.nb[i] = table.nb[k][i];
+        tp_[k][i] = table.p[k][i];
+        tn_[k][i] = table.nb[k][i];  // (triangle << 2) | slot
       }
-      t.s = 0;
-      t.rm = -1;
-      t.alive = true;
     }
-    update_radius();
+    nt_ = 8;
   }
 
-  bool clip(const Vec3& n, double h, int64_t label) {
-    if (empty_ || failed_) return false;
-    const double e = eps_ * n.norm();
-    // Cheap rejection: the plane misses the vertices' bounding box.
-    double bound = -h;
-    for (int a = 0; a < 3; ++a) bound += std::max(n[a] * bmin_[a], n[a] * bmax_[a]);
-    if (bound <= e) return false;
-    // One pass: signed distances and the removed set. Most planes that get here do cut.
-    ++stamp_;
-    removed_.clear();
-    bool any_kept = false;
-    double removed_r2 = 0;  // largest |v|^2 among removed vertices
-    const int nt = static_cast<int>(tris_.size());
-    for (int t = 0; t < nt; ++t) {
-      Tri& tr = tris_[t];
-      if (!tr.alive) continue;
-      tr.s = n.x() * tr.v.x() + n.y() * tr.v.y() + n.z() * tr.v.z() - h;
-      if (tr.s > e) {
-        tr.rm = stamp_;
-        removed_.push_back(t);
-        removed_r2 = std::max(removed_r2, tr.v.squaredNorm());
-      } else {
-        any_kept = true;
+  // Keeps {x : n.x <= h}; the tolerance is eps * |n| (vertices within it count as on the plane).
+  void clip(const Vec3& n, double h, int64_t label) { clip(n.x(), n.y(), n.z(), h, eps_ * n.norm(), label); }
+
+  // Same with the tolerance e given (already scaled by |n|).
+  void clip(double nx, double ny, double nz, double h, double e, int64_t label) {
+    if (empty_ || failed_) return;
+    if (nt_ + np_ + 4 > cap_t_ || np_ + 2 > cap_p_) {
+      grow(2 * (nt_ + np_ + 4), 2 * (np_ + 2));
+      if (failed_) return;
+    }
+    const int T = nt_;
+    double* __restrict s = s_.data();
+    double* __restrict X = vx_.data();
+    double* __restrict Y = vy_.data();
+    double* __restrict Z = vz_.data();
+    uint64_t* __restrict mask = mask_.data();
+    // Signed distances, two vertices per SSE2 instruction; the outside ones as a bit mask.
+    uint64_t any = 0;
+    for (int base = 0; base < T; base += 64) {
+      const int end = std::min(T, base + 64);
+      uint64_t acc = 0;
+      int t = base;
+#ifdef __SSE2__
+      const __m128d NX = _mm_set1_pd(nx), NY = _mm_set1_pd(ny), NZ = _mm_set1_pd(nz), H = _mm_set1_pd(h),
+                    E = _mm_set1_pd(e);
+      auto dist2 = [&](int i) {
+        return _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(NX, _mm_loadu_pd(X + i)),
+                                                _mm_mul_pd(NY, _mm_loadu_pd(Y + i))),
+                                     _mm_mul_pd(NZ, _mm_loadu_pd(Z + i))),
+                          H);
+      };
+      for (; t + 4 <= end; t += 4) {  // four vertices per iteration: less loop overhead
+        const __m128d v0 = dist2(t), v1 = dist2(t + 2);
+        _mm_storeu_pd(s + t, v0);
+        _mm_storeu_pd(s + t + 2, v1);
+        const int mm = _mm_movemask_pd(_mm_cmpgt_pd(v0, E)) | _mm_movemask_pd(_mm_cmpgt_pd(v1, E)) << 2;
+        acc |= static_cast<uint64_t>(mm) << (t - base);
       }
+      for (; t + 2 <= end; t += 2) {
+        const __m128d v = dist2(t);
+        _mm_storeu_pd(s + t, v);
+        acc |= static_cast<uint64_t>(_mm_movemask_pd(_mm_cmpgt_pd(v, E))) << (t - base);
+      }
+#endif
+      for (; t < end; ++t) {
+        s[t] = nx * X[t] + ny * Y[t] + nz * Z[t] - h;
+        acc |= static_cast<uint64_t>(s[t] > e ? 1 : 0) << (t - base);
+      }
+      mask[base >> 6] = acc;
+      any |= acc;
     }
-    if (removed_.empty()) return false;
-    if (!any_kept) {
-      empty_ = true;
-      return true;
+    if (any == 0) return;
+    // Boundary edges of the removed patch: slot i of a removed triangle whose neighbour stays.
+    // Each plane may start at most one boundary edge (else the patch is not a disk). The new
+    // vertex of each boundary edge (on the edge, at the plane) goes to per-plane scratch.
+    if (++stamp_ == 0) {
+      std::fill(pst_.begin(), pst_.end(), 0u);
+      stamp_ = 1;
     }
-    // A boundary edge to start from.
-    int t0 = -1, i0 = -1;
-    for (int t : removed_) {
-      for (int i = 0; i < 3; ++i)
-        if (tris_[tris_[t].nb[i]].rm != stamp_) {
-          t0 = t;
-          i0 = i;
-          break;
+    const uint32_t stamp = stamp_;
+    uint32_t* __restrict pst = pst_.data();
+    uint16_t* __restrict bnext = bnext_.data();
+    uint32_t* __restrict bu = bu_.data();
+    double* __restrict nv = nv_.data();
+    uint16_t* __restrict rem = rem_.data();
+    const auto* tp = tp_.data();
+    auto* tn = tn_.data();
+    double* __restrict R2 = r2_.data();
+    int k = 0, nbd = 0, a0 = -1;
+    bool bad = false;
+    double rem_r2 = 0;
+    // Two passes: the first lists the boundary slots (tr << 2 | i) without a data-dependent
+    // branch (whether a neighbour is removed too is a coin flip); the second does the work.
+    uint32_t* __restrict bnd = bnd_.data();
+    for (int w = 0; w * 64 < T; ++w) {
+      uint64_t bits = mask[w];
+      while (bits) {
+        const int tr = w * 64 + __builtin_ctzll(bits);
+        bits &= bits - 1;
+        rem[k++] = static_cast<uint16_t>(tr);
+        rem_r2 = std::max(rem_r2, R2[tr]);
+        for (int i = 0; i < 3; ++i) {
+          bnd[nbd] = static_cast<uint32_t>(tr) << 2 | static_cast<uint32_t>(i);
+          nbd += static_cast<int>(!(s[tn[tr][i] >> 2] > e));
         }
-      if (t0 >= 0) break;
-    }
-    if (t0 < 0) return fail();
-    if (pstamp_.size() < planes_.size() + 1) pstamp_.resize(planes_.size() + 64, 0);
-    cyc_.clear();
-    int t = t0, i = i0;
-    const int limit = 6 * static_cast<int>(removed_.size()) + 6;
-    int steps = 0;
-    do {
-      const Tri& tr = tris_[t];
-      const int a = tr.p[i];
-      if (pstamp_[a] == stamp_) return fail();  // a plane twice on the boundary: not a disk
-      pstamp_[a] = stamp_;
-      cyc_.push_back({t, i});
-      // Next boundary edge starts at b = p[i+1]: rotate around b through removed triangles.
-      const int b = tr.p[kNext3[i]];
-      int ct = t, cj = kNext3[i];
-      while (true) {
-        if (++steps > limit) return fail();
-        const int u = tris_[ct].nb[cj];
-        if (tris_[u].rm != stamp_) break;
-        const Tri& ut = tris_[u];
-        cj = ut.p[0] == b ? 0 : (ut.p[1] == b ? 1 : (ut.p[2] == b ? 2 : -1));
-        if (cj < 0) return fail();
-        ct = u;
       }
-      t = ct;
-      i = cj;
-    } while (!(t == t0 && i == i0));
-    const int np = static_cast<int>(cyc_.size());
-    if (np < 3) return fail();
-    const int P = static_cast<int>(planes_.size());
-    planes_.push_back({n, h, label});
-    // New triangles: data first (the removed slots are reused).
-    if (newt_.size() < static_cast<std::size_t>(np)) {
-      newt_.resize(np + 16);
-      oldt_.resize(np + 16);
-      idx_.resize(np + 16);
     }
-    for (int k = 0; k < np; ++k) {
-      const Tri& tr = tris_[cyc_[k].first];
-      const int ie = cyc_[k].second;
-      const int u = tr.nb[ie];
-      const Tri& ut = tris_[u];
-      double lam = ut.s / (ut.s - tr.s);
-      lam = std::clamp(lam, 0.0, 1.0);
-      Tri& nt2 = newt_[k];
-      nt2.p[0] = tr.p[ie];
-      nt2.p[1] = tr.p[kNext3[ie]];
-      nt2.p[2] = P;
-      nt2.nb[0] = u;
-      nt2.v = ut.v + lam * (tr.v - ut.v);
-      nt2.rm = -1;
-      oldt_[k] = cyc_[k].first;
+    for (int r = 0; r < nbd; ++r) {
+      const int tr = static_cast<int>(bnd[r] >> 2), i = static_cast<int>(bnd[r] & 3u);
+      const uint32_t link = tn[tr][i];
+      const int u = static_cast<int>(link >> 2);
+      const double su = s[u], st = s[tr];
+      const int a = tp[tr][i];
+      bad |= pst[a] == stamp;
+      pst[a] = stamp;
+      bnext[a] = tp[tr][kNext3[i]];
+      bu[a] = link;
+      const double lam = std::clamp(su / (su - st), 0.0, 1.0);
+      nv[4 * a] = X[u] + lam * (X[tr] - X[u]);
+      nv[4 * a + 1] = Y[u] + lam * (Y[tr] - Y[u]);
+      nv[4 * a + 2] = Z[u] + lam * (Z[tr] - Z[u]);
+      a0 = a;
     }
-    for (int r : removed_) {
-      tris_[r].alive = false;
-      free_.push_back(r);
+    if (bad) return fail();
+    if (k == T) {
+      empty_ = true;
+      return;
     }
+    if (nbd < 3) return fail();
+    const int P = np_++;
+    pnx_[P] = nx;
+    pny_[P] = ny;
+    pnz_[P] = nz;
+    ph_[P] = h;
+    plab_[P] = label;
+    // Fan the boundary loop to the new plane: triangle j = (a_j, a_{j+1}, P) in slot
+    // id(j) (the removed slots first, then new ones at the end); its edge 0 faces the kept
+    // neighbour, edge 1 the next new triangle (its edge 2), edge 2 the previous one (edge 1).
+    // (A plain loop: nbd - k is small, mostly 2, and a vectorised fill costs more than it saves.)
+    for (int j = k, id = T; j < nbd; ++j, ++id) {
+      __asm__("" : "+r"(id));  // keeps the vectoriser off this loop
+      rem[j] = static_cast<uint16_t>(id);
+    }
+    auto* tpw = tp_.data();
+    double new_r2 = 0;
     {
-      const int reuse = std::min<int>(np, static_cast<int>(free_.size()));
-      for (int k = 0; k < reuse; ++k) {
-        idx_[k] = free_.back();
-        free_.pop_back();
+      int a = a0;
+      int id_prev = rem[nbd - 1];
+      for (int j = 0; j < nbd; ++j) {
+        if (pst[a] != stamp) return fail();
+        const int id_cur = rem[j], id_next = rem[j + 1 < nbd ? j + 1 : 0];
+        const double x = nv[4 * a], y = nv[4 * a + 1], z = nv[4 * a + 2];
+        X[id_cur] = x;
+        Y[id_cur] = y;
+        Z[id_cur] = z;
+        const double rr = x * x + y * y + z * z;
+        R2[id_cur] = rr;
+        new_r2 = std::max(new_r2, rr);
+        const int b = bnext[a];
+        tpw[id_cur][0] = static_cast<uint16_t>(a);
+        tpw[id_cur][1] = static_cast<uint16_t>(b);
+        tpw[id_cur][2] = static_cast<uint16_t>(P);
+        const uint32_t link = bu[a];
+        tn[id_cur][0] = link;
+        tn[id_cur][1] = static_cast<uint32_t>(id_next) << 2 | 2u;
+        tn[id_cur][2] = static_cast<uint32_t>(id_prev) << 2 | 1u;
+        tn[link >> 2][link & 3] = static_cast<uint32_t>(id_cur) << 2;
+        id_prev = id_cur;
+        a = b;
       }
-      if (reuse < np) {
-        const int base = static_cast<int>(tris_.size());
-        tris_.resize(base + (np - reuse));
-        for (int k = reuse; k < np; ++k) idx_[k] = base + (k - reuse);
+      if (a != a0) return fail();
+    }
+    if (nbd >= k) {
+      nt_ = T + (nbd - k);
+    } else {
+      // Fewer new vertices than removed ones (whole faces went): move the last triangles into
+      // the holes so that the arrays stay dense.
+      uint8_t* hole = hole_.data();
+      for (int r = nbd; r < k; ++r) hole[rem[r]] = 1;
+      int Tn = T;
+      for (int r = nbd; r < k; ++r) {
+        const int hs = rem[r];
+        while (Tn > 0 && hole[Tn - 1]) hole[--Tn] = 0;
+        if (hs >= Tn) continue;
+        const int from = --Tn;
+        X[hs] = X[from];
+        Y[hs] = Y[from];
+        Z[hs] = Z[from];
+        R2[hs] = R2[from];
+        tpw[hs] = tpw[from];
+        tn[hs] = tn[from];
+        for (int i = 0; i < 3; ++i) {
+          const uint32_t link = tn[hs][i];
+          tn[link >> 2][link & 3] = static_cast<uint32_t>(hs) << 2 | static_cast<uint32_t>(i);
+        }
+        hole[hs] = 0;
       }
+      nt_ = Tn;
     }
-    for (int k = 0; k < np; ++k) {
-      Tri& nt2 = newt_[k];
-      nt2.nb[1] = idx_[k + 1 < np ? k + 1 : 0];
-      nt2.nb[2] = idx_[k > 0 ? k - 1 : np - 1];
-      nt2.alive = true;
-      // The kept neighbour holds the twin edge (p[1] -> p[0]).
-      Tri& u = tris_[nt2.nb[0]];
-      for (int j = 0; j < 3; ++j)
-        if (u.p[j] == nt2.p[1] && u.p[kNext3[j]] == nt2.p[0]) u.nb[j] = idx_[k];
+    // New vertices lie on edges of the old cell: max_r2_ stays an upper bound unless the
+    // farthest vertex went; then recompute it so that the 2 R_max stopping test stays tight.
+    if (rem_r2 >= max_r2_) {
+      double m = new_r2;
+      int q = 0;
+#ifdef __SSE2__
+      __m128d M = _mm_set1_pd(new_r2);
+      for (; q + 2 <= nt_; q += 2) M = _mm_max_pd(M, _mm_loadu_pd(R2 + q));
+      m = std::max(_mm_cvtsd_f64(M), _mm_cvtsd_f64(_mm_unpackhi_pd(M, M)));
+#endif
+      for (; q < nt_; ++q) m = std::max(m, R2[q]);
+      max_r2_ = m;
     }
-    for (int k = 0; k < np; ++k) tris_[idx_[k]] = newt_[k];
-    // New vertices lie on edges of the old cell, inside its bounding sphere and box: those stay
-    // valid bounds. Recompute them only when the farthest vertex went (its |v|^2 is bitwise the
-    // one max_r2_ was taken from), so the 2 R_max stopping test stays tight.
-    if (removed_r2 >= max_r2_) update_radius();
-    return true;
   }
 
   double max_radius2() const { return max_r2_; }
   bool empty() const { return empty_; }
   bool failed() const { return failed_; }
+  void set_failed() { failed_ = true; }
   template <class F>
   void for_each_vertex(F&& f) const {
-    for (const auto& t : tris_)
-      if (t.alive) f(t.v);
+    for (int t = 0; t < nt_; ++t) f(Vec3(vx_[t], vy_[t], vz_[t]));
   }
 
   // Per-plane pyramid volumes (origin apex): face f's polygon fanned from its foot point F_f.
   // At triangle t = (f, g, h) the neighbour across edge (f -> g) is the previous vertex of face f
-  // (counter-clockwise from outside), so V_f += det(F_f, V_prev, V_t) / 6, each edge once.
+  // (counter-clockwise from outside), so 6 V_f += F_f . (V_prev x V_t), each edge of f once.
   double volume() {
-    pvol_.assign(planes_.size(), 0.0);
-    feet_.resize(planes_.size());
-    for (std::size_t f = 0; f < planes_.size(); ++f) feet_[f] = (planes_[f].h / planes_[f].n.squaredNorm()) * planes_[f].n;
-    double vol = 0;
-    for (const auto& t : tris_) {
-      if (!t.alive) continue;
+    double* pv = pv_.data();
+    double* fx = fx_.data();
+    for (int f = 0; f < np_; ++f) {
+      const double sc = ph_[f] / (pnx_[f] * pnx_[f] + pny_[f] * pny_[f] + pnz_[f] * pnz_[f]);
+      fx[3 * f] = sc * pnx_[f];
+      fx[3 * f + 1] = sc * pny_[f];
+      fx[3 * f + 2] = sc * pnz_[f];
+      pv[f] = 0;
+    }
+    const double* X = vx_.data();
+    const double* Y = vy_.data();
+    const double* Z = vz_.data();
+    for (int t = 0; t < nt_; ++t) {
+      const double x = X[t], y = Y[t], z = Z[t];
       for (int c = 0; c < 3; ++c) {
-        const int f = t.p[c];
-        const double x = feet_[f].dot(tris_[t.nb[c]].v.cross(t.v));
-        pvol_[f] += x;
-        vol += x;
+        const int f = tp_[t][c], u = static_cast<int>(tn_[t][c] >> 2);
+        const double ux = X[u], uy = Y[u], uz = Z[u];
+        const double cx = uy * z - uz * y, cy = uz * x - ux * z, cz = ux * y - uy * x;
+        pv[f] += fx[3 * f] * cx + fx[3 * f + 1] * cy + fx[3 * f + 2] * cz;
       }
     }
+    double vol = 0;
+    for (int f = 0; f < np_; ++f) vol += pv[f];
     return vol / 6.0;
   }
   // After volume(): (label, area) of the faces, area = 3 V_f / distance(f).
   void faces(std::vector<std::pair<int64_t, double>>& out) const {
     out.clear();
-    for (std::size_t f = 0; f < planes_.size(); ++f) {
-      if (pvol_[f] == 0) continue;
-      const double nn = planes_[f].n.norm();
-      const double dist = planes_[f].h / nn;
+    for (int f = 0; f < np_; ++f) {
+      if (pv_[f] == 0) continue;
+      const double nn = std::sqrt(pnx_[f] * pnx_[f] + pny_[f] * pny_[f] + pnz_[f] * pnz_[f]);
+      const double dist = ph_[f] / nn;
       if (!(dist > 0)) continue;
-      out.push_back({planes_[f].label, 3.0 * (pvol_[f] / 6.0) / dist});
+      out.push_back({plab_[f], 3.0 * (pv_[f] / 6.0) / dist});
     }
   }
 
- private:
-  struct Plane {
-    Vec3 n;
-    double h;
-    int64_t label;
-  };
-  struct Tri {
-    int p[3];
-    int nb[3];
-    Vec3 v;
-    double s = 0;
-    int rm = -1;
-    bool alive = true;
-  };
-  bool fail() {
-    failed_ = true;
-    return true;
-  }
-  void update_radius() {
-    max_r2_ = 0;
-    bmin_ = Vec3::Constant(std::numeric_limits<double>::infinity());
-    bmax_ = -bmin_;
-    for (const auto& t : tris_)
-      if (t.alive) {
-        max_r2_ = std::max(max_r2_, t.v.squaredNorm());
-        bmin_ = bmin_.cwiseMin(t.v);
-        bmax_ = bmax_.cwiseMax(t.v);
+  // After volume(), without building the list: `present` has bit -label set for every wall
+  // label that faces() would list, and nfaces is the face count compute() reports from that
+  // list (particle faces of area > amin, plus the wall labels with a face of area > amin).
+  void summary(double amin, uint32_t& present, int& nfaces) const {
+    uint32_t have = 0, walls = 0;
+    int nf = 0;
+    for (int f = 0; f < np_; ++f) {
+      if (pv_[f] == 0) continue;
+      const double nn = std::sqrt(pnx_[f] * pnx_[f] + pny_[f] * pny_[f] + pnz_[f] * pnz_[f]);
+      const double dist = ph_[f] / nn;
+      if (!(dist > 0)) continue;
+      const double area = 3.0 * (pv_[f] / 6.0) / dist;  // the same arithmetic as faces()
+      const int64_t lb = plab_[f];
+      const bool big = area > amin;
+      if (lb >= 0) {
+        nf += big ? 1 : 0;
+      } else {
+        const uint32_t bit = 1u << static_cast<unsigned>(-lb & 31);
+        have |= bit;
+        walls |= big ? bit : 0u;
       }
+    }
+    present = have;
+    nfaces = nf + __builtin_popcount(walls);
   }
 
-  std::vector<Plane> planes_;
-  std::vector<Tri> tris_, newt_;
-  std::vector<int> free_, removed_, idx_, oldt_, pstamp_;
-  std::vector<std::pair<int, int>> cyc_;
-  std::vector<double> pvol_;
-  Vec3List feet_;
-  Vec3 bmin_ = Vec3::Zero(), bmax_ = Vec3::Zero();
+ private:
+  void fail() { failed_ = true; }
+  void grow(int ct, int cp) {
+    ct = std::min(std::max(ct, cap_t_), 16000);  // links keep the triangle in 30 bits; rem_ in 16
+    cp = std::min(std::max(cp, cap_p_), 32000);
+    if (nt_ + np_ + 4 > ct || np_ + 2 > cp) {  // beyond the 16-bit indices: give up this cell
+      failed_ = true;
+      return;
+    }
+    cap_t_ = ct;
+    cap_p_ = cp;
+    for (auto* v : {&vx_, &vy_, &vz_, &r2_, &s_}) v->resize(ct + 2, 0.0);
+    tp_.resize(ct + 2);
+    tn_.resize(ct + 2);
+    rem_.resize(ct + 2);
+    bnd_.resize(3 * (ct + 2));
+    hole_.resize(ct + 2, 0);
+    for (auto* v : {&pnx_, &pny_, &pnz_, &ph_, &pv_}) v->resize(cp + 2, 0.0);
+    fx_.resize(3 * (cp + 2));
+    plab_.resize(cp + 2);
+    pst_.resize(cp + 2, 0u);
+    bnext_.resize(cp + 2);
+    bu_.resize(cp + 2);
+    nv_.resize(4 * (cp + 2));
+    mask_.resize(ct / 64 + 2);
+  }
+
+  int nt_ = 0, np_ = 0, cap_t_ = 0, cap_p_ = 0;
+  std::vector<double> vx_, vy_, vz_, r2_, s_;
+  std::vector<std::array<uint16_t, 3>> tp_;  // plane indices
+  std::vector<std::array<uint32_t, 3>> tn_;  // neighbour across edge i: (triangle << 2) | its slot
+  std::vector<uint64_t> mask_;               // outside vertices of the current cut
+  std::vector<uint32_t> bu_;                 // per plane: link to the kept side of its boundary edge
+  std::vector<double> pnx_, pny_, pnz_, ph_, pv_, fx_, nv_;
+  std::vector<int64_t> plab_;
+  std::vector<uint32_t> pst_;
+  std::vector<uint16_t> rem_, bnext_;
+  std::vector<uint32_t> bnd_;  // boundary slots of the current cut
+  std::vector<uint8_t> hole_;
   double eps_ = 0, max_r2_ = 0;
-  int stamp_ = 0;
+  uint32_t stamp_ = 0;
   bool empty_ = false, failed_ = false;
 };
 
@@ -549,6 +663,50 @@ struct FaceRecord {
   int64_t i;
   int64_t label;
   double area;
+};
+
+// Neighbour candidates of one cell (relative positions, squared distances, labels).
+// Neighbour candidates of one cell: squared distance, index into the block-sorted positions and
+// the run (periodic image shift) it came from; the relative position is recomputed, with the same
+// arithmetic, only for the few candidates that are clipped.
+struct CandBuf {
+  std::vector<double> d2;
+  std::vector<int64_t> m;
+  std::vector<int32_t> run;
+  std::vector<uint32_t> order;
+  std::vector<uint16_t> bkt;
+  std::vector<int> cnt;
+  std::vector<double> rsx, rsy, rsz;  // image shift of each run
+  int n = 0, nrun = 0;
+  void reserve(int c0) {
+    if (c0 <= static_cast<int>(d2.size())) return;
+    const std::size_t c = std::max<std::size_t>(2 * static_cast<std::size_t>(c0), 256);
+    d2.resize(c);
+    m.resize(c);
+    run.resize(c);
+    bkt.resize(c);
+    order.resize(c);
+  }
+  int add_run(double x, double y, double z) {
+    if (nrun >= static_cast<int>(rsx.size())) {
+      const std::size_t c = std::max<std::size_t>(2 * rsx.size(), 64);
+      rsx.resize(c);
+      rsy.resize(c);
+      rsz.resize(c);
+    }
+    rsx[nrun] = x;
+    rsy[nrun] = y;
+    rsz[nrun] = z;
+    return nrun++;
+  }
+};
+
+// Per-thread scratch of the fast path.
+struct FastScratch {
+  FastCell cell;
+  CandBuf cb;
+  std::vector<int> ax_c[3];
+  std::vector<double> ax_g2[3], ax_f2[3], ax_sh[3];
 };
 
 constexpr double kPi = 3.14159265358979323846;
@@ -702,6 +860,13 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
       sidx[q] = static_cast<int64_t>(i);
     }
   }
+  // The same positions as structure of arrays (padded by one) for the vectorised distances.
+  std::vector<double> sx(n + 1, 0.0), sy(n + 1, 0.0), sz(n + 1, 0.0);
+  for (std::size_t q = 0; q < n; ++q) {
+    sx[q] = spos[q].x();
+    sy[q] = spos[q].y();
+    sz[q] = spos[q].z();
+  }
 
   const int nseg = cylinder_segments_;
   const double dphi = nseg > 0 ? 2.0 * kPi / nseg : 0.0;
@@ -710,74 +875,6 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
   const int nthreads = options_.threads > 0 ? options_.threads : omp_get_max_threads();
   std::vector<std::vector<FaceRecord>> records(store ? nthreads : 0);
 
-  // Block offsets up to Chebyshev distance kOrderedShells, by smallest possible distance.
-  struct Offset {
-    int d[3];
-    double c2;
-  };
-  constexpr int kOrderedShells = 3;
-  std::vector<Offset> offsets;
-  for (int dz = -kOrderedShells; dz <= kOrderedShells; ++dz)
-    for (int dy = -kOrderedShells; dy <= kOrderedShells; ++dy)
-      for (int dx = -kOrderedShells; dx <= kOrderedShells; ++dx) {
-        Offset o{{dx, dy, dz}, 0.0};
-        for (int a = 0; a < 3; ++a) {
-          const double g = std::max(0, std::abs(o.d[a]) - 1) * hblk[a];
-          o.c2 += g * g;
-        }
-        offsets.push_back(o);
-      }
-  std::stable_sort(offsets.begin(), offsets.end(), [](const Offset& a, const Offset& b) { return a.c2 < b.c2; });
-  // Per-cell table of the block offsets -kOrderedShells..kOrderedShells on each axis: block
-  // coordinate (-1: outside a wall), periodic image shift and squared gap from the centre to the
-  // block slab, so that one block's distance bound is three look-ups.
-  constexpr int kSpan = 2 * kOrderedShells + 1;
-  struct AxisTable {
-    int c[3][kSpan];
-    double shift[3][kSpan];
-    double g2[3][kSpan];
-  };
-  auto make_table = [&](const Vec3& x, const int* bc, AxisTable& tb) {
-    for (int a = 0; a < 3; ++a)
-      for (int d = -kOrderedShells; d <= kOrderedShells; ++d) {
-        const int k = d + kOrderedShells;
-        int c = bc[a] + d;
-        double sh = 0;
-        if (per[a]) {
-          const int w = (c >= 0) ? c / nb[a] : -((-c + nb[a] - 1) / nb[a]);
-          c -= w * nb[a];
-          sh = w * ext[a];
-        } else if (c < 0 || c >= nb[a]) {
-          c = -1;
-        }
-        tb.c[a][k] = c;
-        tb.shift[a][k] = sh;
-        double g = 0;
-        if (c >= 0) {
-          const double blo = dlo[a] + c * hblk[a] + sh;
-          g = std::max({0.0, blo - x[a], x[a] - blo - hblk[a]});
-        }
-        tb.g2[a][k] = g * g;
-      }
-  };
-  // Candidates of one block offset (periodic images by shift) closer than sqrt(lim2).
-  auto gather = [&](const Offset& o, const AxisTable& tb, const Vec3& x, int64_t q, double lim2,
-                    std::vector<Candidate>& out) {
-    const int kx = o.d[0] + kOrderedShells, ky = o.d[1] + kOrderedShells, kz = o.d[2] + kOrderedShells;
-    const int cx = tb.c[0][kx], cy = tb.c[1][ky], cz = tb.c[2][kz];
-    if ((cx | cy | cz) < 0) return;
-    const double bd2 = tb.g2[0][kx] + tb.g2[1][ky] + tb.g2[2][kz];
-    if (bd2 >= lim2) return;
-    const int64_t b = cx + nb[0] * (cy + static_cast<int64_t>(nb[1]) * cz);
-    const Vec3 shift(tb.shift[0][kx], tb.shift[1][ky], tb.shift[2][kz]);
-    const bool self_image = shift.isZero();
-    for (int64_t m = bstart[b]; m < bstart[b + 1]; ++m) {
-      if (m == q && self_image) continue;
-      const Vec3 p = spos[m] + shift - x;
-      const double d2 = p.squaredNorm();
-      if (d2 < lim2) out.push_back({d2, p, sidx[m]});
-    }
-  };
   // Clip by candidates nearest first: the nearest ~20 in order, then the rest filtered by the
   // shrunken cell before sorting (most fail the 2 R_max test). Returns false to stop.
   auto clip_sorted = [&](auto& cell, std::vector<Candidate>& cands) {
@@ -816,8 +913,49 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
     return true;
   };
 
-  // Builds cell q into `cell` (ConvexCell or DualCell); returns false when cut by the unknown
-  // boundary (Kind::none) was established early.
+  // Cylindrical wall: tangent planes of the N-gon where the cell leaves the circle (a coarse
+  // pass with every (N/1024)-th plane, then the planes in between where still needed).
+  auto clip_walls = [&](auto& cell, const Vec3& x) {
+    if (cell.empty() || cell.failed()) return;
+    {
+      const double theta_ref = std::atan2(x.y(), x.x());
+      auto pass = [&](int step) {
+        double amin = std::numeric_limits<double>::infinity(), amax = -amin;
+        cell.for_each_vertex([&](const Vec3& v) {
+          const Vec3 pv = v + x;
+          const double rho = std::hypot(pv.x(), pv.y());
+          if (rho <= cyl_r + eps) return;
+          const double beta = std::acos(cyl_r / rho);
+          const double th = std::remainder(std::atan2(pv.y(), pv.x()) - theta_ref, 2.0 * kPi);
+          amin = std::min(amin, th - beta);
+          amax = std::max(amax, th + beta);
+        });
+        if (!(amax >= amin)) return;
+        const double st = step * dphi;
+        int64_t k0, k1;
+        if (amax - amin > kPi) {
+          k0 = 0;
+          k1 = nseg / step - 1;
+        } else {
+          k0 = static_cast<int64_t>(std::ceil((theta_ref + amin) / st));
+          k1 = static_cast<int64_t>(std::floor((theta_ref + amax) / st));
+        }
+        for (int64_t kk = k0; kk <= k1; ++kk) {
+          if (step == 1 && coarse_step > 0 && kk % coarse_step == 0) continue;  // done in the coarse pass
+          const double ph = kk * st;
+          const Vec3 nrm(std::cos(ph), std::sin(ph), 0.0);
+          cell.clip(nrm, cyl_r - nrm.dot(x), kFaceCylinder);
+          if (cell.empty() || cell.failed()) return;
+        }
+      };
+      pass(coarse_step);
+      if (!cell.empty() && !cell.failed()) pass(1);
+    }
+  };
+
+  // Builds cell q into the face-list ConvexCell by shells of blocks (the robust path: Kind::none,
+  // face_clipper, and the cells the FastCell gives up on). Sets cut_unknown when a cut by the
+  // unknown boundary (Kind::none) was established early.
   auto build = [&](auto& cell, int64_t q, bool& cut_unknown) {
     const Vec3 x = spos[q];
     Vec3 lo = dlo - x, hi = dhi - x;
@@ -833,40 +971,7 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
     int reach = 0;  // largest shell that still meets the grid (non-periodic axes)
     for (int a = 0; a < 3; ++a) reach = std::max(reach, std::max(bc[a], nb[a] - 1 - bc[a]));
     thread_local std::vector<Candidate> cands;
-    int k_first = 0;
-    if constexpr (std::is_same_v<std::decay_t<decltype(cell)>, DualCell>) {
-      // Blocks in order of their smallest possible distance (voro++'s worklist idea): the 27
-      // nearest blocks sorted by distance, then block by block until the next block's smallest
-      // distance reaches 2 R_max. Covers the shells 0..kOrderedShells; the shell loop goes on.
-      bool done = false;
-      cands.clear();
-      std::size_t m0 = 0;
-      AxisTable tb;
-      make_table(x, bc, tb);
-      for (; m0 < offsets.size() && offsets[m0].c2 == 0; ++m0) gather(offsets[m0], tb, x, q, 4.0 * cell.max_radius2(), cands);
-      clip_sorted(cell, cands);
-      for (std::size_t m = m0; m < offsets.size() && !cell.empty() && !cell.failed(); ++m) {
-        if (offsets[m].c2 >= 4.0 * cell.max_radius2()) {
-          done = true;
-          break;
-        }
-        cands.clear();
-        gather(offsets[m], tb, x, q, 4.0 * cell.max_radius2(), cands);
-        for (const auto& c : cands) {
-          if (c.d2 >= 4.0 * cell.max_radius2()) continue;
-          if (c.d2 == 0) {
-            cell.clip(Vec3(1, 0, 0), -1.0, kFaceArtificial);
-            break;
-          }
-          cell.clip(c.p, 0.5 * c.d2, c.j);
-          if (cell.empty() || cell.failed()) break;
-        }
-      }
-      if (cell.empty() || cell.failed()) done = true;
-      if (!per[0] && !per[1] && !per[2] && kOrderedShells >= reach) done = true;
-      k_first = done ? -1 : kOrderedShells + 1;
-    }
-    for (int k = k_first; k >= 0; ++k) {
+    for (int k = 0;; ++k) {
       const double lim2 = 4.0 * cell.max_radius2();
       cands.clear();
       int lo_o[3], hi_o[3];
@@ -931,40 +1036,226 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
         break;
       }
     }
-    // Cylindrical wall: tangent planes of the N-gon where the cell leaves the circle.
-    if (is_cyl && !cut_unknown && !cell.empty() && !cell.failed()) {
-      const double theta_ref = std::atan2(x.y(), x.x());
-      auto pass = [&](int step) {
-        double amin = std::numeric_limits<double>::infinity(), amax = -amin;
-        cell.for_each_vertex([&](const Vec3& v) {
-          const Vec3 pv = v + x;
-          const double rho = std::hypot(pv.x(), pv.y());
-          if (rho <= cyl_r + eps) return;
-          const double beta = std::acos(cyl_r / rho);
-          const double th = std::remainder(std::atan2(pv.y(), pv.x()) - theta_ref, 2.0 * kPi);
-          amin = std::min(amin, th - beta);
-          amax = std::max(amax, th + beta);
-        });
-        if (!(amax >= amin)) return;
-        const double st = step * dphi;
-        int64_t k0, k1;
-        if (amax - amin > kPi) {
-          k0 = 0;
-          k1 = nseg / step - 1;
-        } else {
-          k0 = static_cast<int64_t>(std::ceil((theta_ref + amin) / st));
-          k1 = static_cast<int64_t>(std::floor((theta_ref + amax) / st));
+    if (is_cyl && !cut_unknown) clip_walls(cell, x);
+  };
+
+  // ---- Fast path: FastCell, candidates by squared distance in two stages.
+  // Stage 1: every point within r_1 = kStage1 * (mean spacing) (about 30 points), sorted, nearest
+  // first; each bisector is skipped once the candidate lies beyond 2 R_max (R_max = largest vertex
+  // distance of the current cell: its bisector cannot reach the cell), which ends the list.
+  // Cylinder walls next. Stage 2 (cells still larger than r_1 / 2: walls, sparse regions):
+  // the points with r_1 <= d < 2 R_max, in shells of doubling radius. The cell only shrinks, so
+  // once the shells reach 2 R_max every point whose bisector can cut it has been applied.
+  constexpr double kStage1 = 1.9;
+  const double spacing = std::cbrt(vol_dom / static_cast<double>(n));
+  const double stage1_r2 = kStage1 * kStage1 * spacing * spacing;
+  // Adds the points (and periodic images) with lo2 <= d^2 < hi2 from x to S.cb.
+  auto gather_range = [&](FastScratch& S, const Vec3& x, int64_t q, double lo2, double hi2) {
+    CandBuf& cb = S.cb;
+    cb.n = 0;
+    cb.nrun = 0;
+    const double L = std::sqrt(hi2);
+    int64_t r0[3], r1[3];
+    for (int a = 0; a < 3; ++a) {
+      double f0 = std::floor((x[a] - L - dlo[a]) / hblk[a]), f1 = std::floor((x[a] + L - dlo[a]) / hblk[a]);
+      if (!per[a]) {
+        f0 = std::max(f0, 0.0);
+        f1 = std::min(f1, static_cast<double>(nb[a] - 1));
+      } else {
+        // A few periods at most: the cell lies within +-ext of its centre, so 2 R_max <= 2 sqrt(3) ext.
+        f0 = std::max(f0, -6.0 * nb[a]);
+        f1 = std::min(f1, 7.0 * nb[a]);
+      }
+      r0[a] = static_cast<int64_t>(f0);
+      r1[a] = static_cast<int64_t>(f1);
+      const std::size_t m = r1[a] >= r0[a] ? static_cast<std::size_t>(r1[a] - r0[a] + 1) : 0;
+      if (S.ax_c[a].size() < m) {
+        S.ax_c[a].resize(m);
+        S.ax_g2[a].resize(m);
+        S.ax_f2[a].resize(m);
+        S.ax_sh[a].resize(m);
+      }
+      for (int64_t i = r0[a]; i <= r1[a]; ++i) {
+        const std::size_t k = static_cast<std::size_t>(i - r0[a]);
+        int64_t c = i, w = 0;
+        if (per[a]) {
+          w = (c >= 0) ? c / nb[a] : -((-c + nb[a] - 1) / nb[a]);
+          c -= w * nb[a];
         }
-        for (int64_t kk = k0; kk <= k1; ++kk) {
-          if (step == 1 && coarse_step > 0 && kk % coarse_step == 0) continue;  // done in the coarse pass
-          const double ph = kk * st;
-          const Vec3 nrm(std::cos(ph), std::sin(ph), 0.0);
-          cell.clip(nrm, cyl_r - nrm.dot(x), kFaceCylinder);
-          if (cell.empty() || cell.failed()) return;
+        const double sh = w * ext[a];
+        const double blo = dlo[a] + c * hblk[a] + sh, bhi = blo + hblk[a];
+        const double g = std::max({0.0, blo - x[a], x[a] - bhi});
+        const double f = std::max(std::abs(blo - x[a]), std::abs(bhi - x[a]));
+        S.ax_c[a][k] = static_cast<int>(c);
+        S.ax_sh[a][k] = sh;
+        S.ax_g2[a][k] = g * g;
+        S.ax_f2[a][k] = f * f;
+      }
+    }
+    // Block tests with a relative margin, so that rounding can never drop a point that the
+    // exact per-point test (the same arithmetic in both stages) would keep.
+    const double hi2m = hi2 * (1 + 1e-12), lo2m = lo2 * (1 - 1e-12);
+    const double x0 = x.x(), y0 = x.y(), z0 = x.z();
+    for (int64_t iz = r0[2]; iz <= r1[2]; ++iz) {
+      const std::size_t kz = static_cast<std::size_t>(iz - r0[2]);
+      const double gz = S.ax_g2[2][kz];
+      if (gz >= hi2m) continue;
+      for (int64_t iy = r0[1]; iy <= r1[1]; ++iy) {
+        const std::size_t ky = static_cast<std::size_t>(iy - r0[1]);
+        const double gyz = gz + S.ax_g2[1][ky];
+        if (gyz >= hi2m) continue;
+        const double fyz = S.ax_f2[1][ky] + S.ax_f2[2][kz];
+        const int64_t brow = nb[0] * (S.ax_c[1][ky] + static_cast<int64_t>(nb[1]) * S.ax_c[2][kz]);
+        const double shy = S.ax_sh[1][ky], shz = S.ax_sh[2][kz];
+        // Runs of consecutive blocks along x (contiguous in memory, one image shift).
+        int64_t ix = r0[0];
+        // A full ball on a non-periodic x axis: the blocks passing the test form one interval
+        // (the gap to the blocks first shrinks, then grows), so trim it from both ends.
+        const bool one_run = !per[0] && !(lo2 > 0);
+        int64_t rx1 = r1[0];
+        if (one_run) {
+          const double* g2x = S.ax_g2[0].data() - r0[0];
+          while (ix <= rx1 && gyz + g2x[ix] >= hi2m) ++ix;
+          while (rx1 > ix && gyz + g2x[rx1] >= hi2m) --rx1;
         }
-      };
-      pass(coarse_step);
-      if (!cell.empty() && !cell.failed()) pass(1);
+        while (ix <= rx1) {
+          std::size_t kx = static_cast<std::size_t>(ix - r0[0]);
+          int64_t ie;
+          if (one_run) {
+            ie = rx1 + 1;
+          } else {
+            if (gyz + S.ax_g2[0][kx] >= hi2m || (lo2 > 0 && S.ax_f2[0][kx] + fyz < lo2m)) {
+              ++ix;
+              continue;
+            }
+            const double shx0 = S.ax_sh[0][kx];
+            ie = ix + 1;
+            for (; ie <= rx1; ++ie) {
+              const std::size_t ke = static_cast<std::size_t>(ie - r0[0]);
+              if (S.ax_sh[0][ke] != shx0 || gyz + S.ax_g2[0][ke] >= hi2m ||
+                  (lo2 > 0 && S.ax_f2[0][ke] + fyz < lo2m))
+                break;
+            }
+          }
+          const double shx = S.ax_sh[0][kx];
+          const int64_t m0 = bstart[brow + S.ax_c[0][kx]];
+          const int64_t m1 = bstart[brow + S.ax_c[0][static_cast<std::size_t>(ie - 1 - r0[0])] + 1];
+          ix = ie;
+          if (m0 == m1) continue;
+          const bool self_image = shx == 0 && shy == 0 && shz == 0;
+          cb.reserve(cb.n + static_cast<int>(m1 - m0) + 2);
+          const int run = cb.add_run(shx, shy, shz);
+          int cn = cb.n;
+          double* __restrict d2v = cb.d2.data();
+          int64_t* __restrict mv = cb.m.data();
+          int32_t* __restrict rv = cb.run.data();
+          // Branch-free compaction: every point is written at cn, which advances only for the
+          // points kept (in range, and not the particle itself), so no data-dependent branch.
+          const int64_t qs = self_image ? q : -1;
+          auto put = [&](int64_t m, double d2, int in) {
+            d2v[cn] = d2;
+            mv[cn] = m;
+            rv[cn] = run;
+            cn += in & static_cast<int>(m != qs);
+          };
+          int64_t m = m0;
+#ifdef __SSE2__
+          {
+            const __m128d SX = _mm_set1_pd(shx), SY = _mm_set1_pd(shy), SZ = _mm_set1_pd(shz);
+            const __m128d X0 = _mm_set1_pd(x0), Y0 = _mm_set1_pd(y0), Z0 = _mm_set1_pd(z0);
+            const __m128d HI = _mm_set1_pd(hi2), LO = _mm_set1_pd(lo2);
+            // Pairs up to m1 rounded up (sx, sy, sz are padded by one): the lane past m1 is
+            // masked off, and there is no scalar tail loop with its unpredictable exit.
+            for (; m < m1; m += 2) {
+              const __m128d px = _mm_sub_pd(_mm_add_pd(_mm_loadu_pd(&sx[m]), SX), X0);
+              const __m128d py = _mm_sub_pd(_mm_add_pd(_mm_loadu_pd(&sy[m]), SY), Y0);
+              const __m128d pz = _mm_sub_pd(_mm_add_pd(_mm_loadu_pd(&sz[m]), SZ), Z0);
+              const __m128d d2 =
+                  _mm_add_pd(_mm_add_pd(_mm_mul_pd(px, px), _mm_mul_pd(py, py)), _mm_mul_pd(pz, pz));
+              const int msk = _mm_movemask_pd(_mm_and_pd(_mm_cmplt_pd(d2, HI), _mm_cmpge_pd(d2, LO)));
+              put(m, _mm_cvtsd_f64(d2), msk & 1);
+              put(m + 1, _mm_cvtsd_f64(_mm_unpackhi_pd(d2, d2)), (msk >> 1) & static_cast<int>(m + 1 < m1));
+            }
+          }
+#endif
+          for (; m < m1; ++m) {
+            const double px = (sx[m] + shx) - x0, py = (sy[m] + shy) - y0, pz = (sz[m] + shz) - z0;
+            const double d2 = px * px + py * py + pz * pz;
+            put(m, d2, static_cast<int>(d2 < hi2) & static_cast<int>(d2 >= lo2));
+          }
+          cb.n = cn;
+        }
+      }
+    }
+  };
+  // Clips S.cell by the candidates in S.cb, nearest first, until one lies beyond 2 R_max.
+  auto clip_list = [&](FastScratch& S, const Vec3& x, double lim2) {
+    CandBuf& cb = S.cb;
+    FastCell& cell = S.cell;
+    const int nc = cb.n;
+    if (nc == 0 || cell.empty() || cell.failed()) return;
+    uint32_t* order = cb.order.data();
+    // Nearest first, by a counting sort on buckets of d^2 in [0, lim2) (32, or about one per
+    // candidate for long lists; the order inside a bucket does not matter). A candidate beyond
+    // 2 R_max is skipped; the list ends once a bucket's lower edge (with a margin for rounding)
+    // reaches 4 R_max^2, as every later candidate is at least as far.
+    const int nbk = std::clamp(nc, 32, 4096);
+    if (cb.cnt.size() < static_cast<std::size_t>(nbk + 1)) cb.cnt.resize(nbk + 1);
+    int* cnt = cb.cnt.data();
+    std::fill(cnt, cnt + nbk + 1, 0);
+    const double inv = nbk / lim2;
+    uint16_t* bkt = cb.bkt.data();
+    for (int k = 0; k < nc; ++k) {
+      const int bk = std::min(nbk - 1, static_cast<int>(cb.d2[k] * inv));
+      bkt[k] = static_cast<uint16_t>(bk);
+      ++cnt[bk + 1];
+    }
+    for (int b = 0; b < nbk; ++b) cnt[b + 1] += cnt[b];
+    for (int k = 0; k < nc; ++k) order[cnt[bkt[k]]++] = static_cast<uint32_t>(k);
+    const double edge = (1 - 1e-12) * lim2 / nbk;
+    for (int r = 0; r < nc; ++r) {
+      const int k = static_cast<int>(order[r]);
+      const double lim = 4.0 * cell.max_radius2();
+      if (bkt[k] * edge >= lim) break;
+      const double d2 = cb.d2[k];
+      if (d2 >= lim) continue;
+      if (d2 == 0) {  // coincident particles: no bisector
+        cell.set_failed();
+        return;
+      }
+      const int64_t m = cb.m[k];
+      const int rn = cb.run[k];
+      // The same arithmetic as in gather_range, so d2 belongs to exactly this vector.
+      const double px = (sx[m] + cb.rsx[rn]) - x.x(), py = (sy[m] + cb.rsy[rn]) - x.y(),
+                   pz = (sz[m] + cb.rsz[rn]) - x.z();
+      cell.clip(px, py, pz, 0.5 * d2, eps * std::sqrt(d2), sidx[m]);
+      if (cell.empty() || cell.failed()) return;
+    }
+  };
+  auto build_fast = [&](FastScratch& S, int64_t q) {
+    const Vec3 x = spos[q];
+    Vec3 lo = dlo - x, hi = dhi - x;
+    for (int a = 0; a < 3; ++a)
+      if (per[a]) {
+        lo[a] = -ext[a];
+        hi[a] = ext[a];
+      }
+    FastCell& cell = S.cell;
+    cell.init_box(lo, hi, labels, eps);
+    const double r2c = std::min(stage1_r2, 4.0 * cell.max_radius2());
+    gather_range(S, x, q, 0.0, r2c);
+    clip_list(S, x, r2c);
+    if (cell.empty() || cell.failed()) return;
+    if (is_cyl && std::hypot(x.x(), x.y()) + std::sqrt(cell.max_radius2()) > cyl_r) clip_walls(cell, x);
+    if (cell.empty() || cell.failed()) return;
+    // Stage 2 in shells of doubling radius, so that a cell left open by stage 1 (a sparse
+    // region) shrinks before farther points are gathered.
+    double lo2 = r2c;
+    while (!cell.empty() && !cell.failed() && 4.0 * cell.max_radius2() > lo2) {
+      const double hi2 = std::min(4.0 * cell.max_radius2(), 4.0 * lo2);
+      gather_range(S, x, q, lo2, hi2);
+      clip_list(S, x, hi2);
+      lo2 = hi2;
     }
   };
 
@@ -972,7 +1263,8 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
 #pragma omp parallel num_threads(nthreads) reduction(+ : fallbacks)
   {
     ConvexCell robust;
-    DualCell fast;
+    FastScratch fs;
+    FastCell& fast = fs.cell;
     std::vector<std::pair<int64_t, double>> flist;
     std::vector<std::pair<int64_t, double>> walls;
     const int tid = omp_get_thread_num();
@@ -982,11 +1274,21 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
       if (!inside[i]) continue;  // status stays failed
       bool cut_unknown = false, bad = true;
       double v = 0;
+      const double amin = 1e-14 * d_mean * d_mean;  // faces of smaller area are not counted
+      // Fast path without stored face lists: status and face count straight from the cell.
+      bool summarised = false;
+      uint32_t wall_bits = 0;
+      int nfaces_fast = 0;
       if (!is_none && !options_.face_clipper) {
-        build(fast, q, cut_unknown);
+        build_fast(fs, q);
         if (!fast.failed() && !fast.empty()) {
           v = fast.volume();
-          fast.faces(flist);
+          if (store) {
+            fast.faces(flist);
+          } else {
+            fast.summary(amin, wall_bits, nfaces_fast);
+            summarised = true;
+          }
           bad = false;
         }
       }
@@ -1004,6 +1306,11 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
         st = CellStatus::cut_unknown;
       } else if (bad) {
         st = CellStatus::failed;
+      } else if (summarised) {
+        auto has = [&](int64_t lb) { return (wall_bits >> static_cast<unsigned>(-lb & 31)) & 1u; };
+        if (has(kFaceUnknown)) st = std::max(st, CellStatus::cut_unknown);
+        if (has(kFaceArtificial)) st = CellStatus::failed;
+        if (has(kFaceEstimatedTop)) st = std::max(st, CellStatus::estimated_boundary);
       } else {
         for (const auto& fl : flist) {
           if (fl.first == kFaceUnknown) st = std::max(st, CellStatus::cut_unknown);
@@ -1020,9 +1327,10 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
         }
       }
       status_[i] = st;
-      if (st == CellStatus::ok || st == CellStatus::estimated_boundary) {
+      if (summarised && (st == CellStatus::ok || st == CellStatus::estimated_boundary)) {
+        faces_[i] = nfaces_fast;
+      } else if (st == CellStatus::ok || st == CellStatus::estimated_boundary) {
         // Faces: particle faces of non-zero area, walls merged per label.
-        const double amin = 1e-14 * d_mean * d_mean;
         walls.clear();
         int nfaces = 0;
         for (const auto& fl : flist) {

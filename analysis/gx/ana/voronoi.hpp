@@ -2,20 +2,25 @@
 // ../shared/spec/metrics.md ("Packing fraction"): phi_i = V_particle / V_cell = (4/3 pi r_i^3) / V_cell.
 //
 // Method (voro++ style, no Delaunay): each cell starts as the container's bounding box around the
-// particle and is clipped by the bisector half-space of every neighbour candidate, nearest first,
-// taken from a cell list in growing shells of blocks. Clipping stops once every candidate within
-// 2 R_max has been applied (R_max = largest vertex distance of the current cell): no farther point's
-// bisector can reach the cell. Two exact convex-polyhedron clippers: a fast one on the dual
-// triangulation (one triangle per vertex, local updates; voronoi.cpp) and the face-list
-// ConvexCell below, used when the fast one meets a degenerate patch and for Kind::none. Vertices
+// particle and is clipped by the bisector half-space of every neighbour candidate, nearest first.
+// Candidates come from a cell list: first every point within 1.9 mean spacings (sorted by a
+// counting sort on d^2), then, for cells still larger, shells of doubling radius. A candidate is
+// skipped once it lies beyond 2 R_max (R_max = largest vertex distance of the current cell: its
+// bisector cannot reach the cell); the cell is final when every point within 2 R_max is applied.
+// Two exact convex-polyhedron clippers: the fast FastCell in voronoi.cpp (the dual triangulation of
+// Ray, Sokolov, Lefebvre & Levy 2018, "Meshless Voronoi on the GPU": one triangle of plane indices
+// per vertex, vectorised vertex tests, local updates) and the face-list ConvexCell below, used
+// when the fast one meets a degenerate patch, for Kind::none and with face_clipper. Vertices
 // within 1e-10 of the block size of a plane count as on it, so degenerate lattices (FCC, simple
 // cubic) give exact cells.
 // CGAL's Delaunay triangulation is not used: the cell list gives the same neighbour candidates
 // with no triangulation to build and store, and the walls need the clipper anyway.
-// Speed (bench/bench_voronoi.cpp, bench/voronoi_vs_voropp.sh): one thread ~1.6x voro++ 0.4.6 on
-// dense random packings (1e5 points, user CPU; ~0.75x its instruction count under callgrind);
-// cells are independent, so it scales with the OpenMP threads. Memory is linear in N (positions
-// sorted by block, ~N/3 blocks, per-thread scratch only).
+// Speed (bench/bench_voronoi.cpp, bench/voronoi_vs_voropp.sh): one thread ~4.2x voro++ 0.4.6 on
+// dense random packings (1e5 points, end to end: ~0.40 s user CPU vs ~1.68 s; ~0.45x its
+// instruction count). Branch mispredictions cost as much as arithmetic here, so the hot loops
+// (candidate gathering, the boundary of the removed patch) are branch free. Cells are
+// independent, so it scales with the OpenMP threads. Memory is linear in N (positions sorted by
+// block, ~N/3 blocks, per-thread scratch only).
 //
 // Boundaries (container frame: axis z, origin at the bottom-plate centre):
 // - cylinder: bottom plate z = 0; cylindrical wall approximated by tangent planes of a regular

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numeric>
 #include <tuple>
 #include <unordered_map>
@@ -207,11 +208,11 @@ void SegPipeline::compute(const Volume& v) {
           long in = 0, tot = 0;
           for (int j = 0; j < ny; j += 2)
             for (int i = 0; i < nx; i += 2)
-              if (std::hypot(i - cx, j - cy) < 0.85 * r_in_rays) { ++tot; in += mask[k * plane + std::size_t(j) * nx + i]; }
+              if ((i - cx) * (i - cx) + (j - cy) * (j - cy) < 0.7225 * r_in_rays * r_in_rays) { ++tot; in += mask[k * plane + std::size_t(j) * nx + i]; }
           if (tot && double(in) / tot > 0.85) continue;  // plate slice
           for (int j = 0; j < ny; ++j)
             for (int i = 0; i < nx; ++i) {
-              const double rho = std::hypot(i - cx, j - cy);
+              const double rho = std::sqrt((i - cx) * (i - cx) + (j - cy) * (j - cy));
               const int q = int(rho / bin);
               if (q < nb && fov[std::size_t(j) * nx + i]) { gs[q] += v.data[k * plane + std::size_t(j) * nx + i]; gn[q] += 1; }
             }
@@ -442,7 +443,8 @@ void SegPipeline::compute(const Volume& v) {
     const double fg_med = median(fgs);
     // Pore level: median of voxels below the threshold inside the FOV (sampled).
     std::vector<double> lows;
-    for (std::size_t q = 0; q < v.size(); q += 7)
+    const std::size_t low_step = std::max<std::size_t>(7, v.size() / 4000000);  // bounded sample (big slabs)
+    for (std::size_t q = 0; q < v.size(); q += low_step)
       if (fov[q % plane] && v.data[q] < cf.threshold) lows.push_back(v.data[q]);
     const double bg = lows.empty() ? cf.threshold - (fg_med - cf.threshold) : median(lows);
     for (std::size_t b = 0; b < seeds.size(); ++b) {
@@ -466,26 +468,48 @@ void SegPipeline::compute(const Volume& v) {
   dom.axis_dir = cf.axis_dir;
   if (cf.fov_found) { dom.has_fov = true; dom.fov_x = cf.fov_x; dom.fov_y = cf.fov_y; dom.fov_r = cf.fov_r - 1.0; }
   SphereFitter first(p_.max_iterations, 1);
-  std::vector<SphereFit> fits = first.compute(v, dom, init);
-  // The fit needs a start radius within a few percent (neighbour terms use it): restart the first
-  // sweep from the median fitted radius until it agrees with the start.
-  for (int restart = 0; restart < 3 && p_.diameter_vox <= 0; ++restart) {
-    std::vector<double> rs;
-    for (auto& f : fits) if (f.ok) rs.push_back(f.radius);
-    const double rmed = median(rs);
-    if (rs.empty() || std::abs(rmed / R - 1) < 0.04) break;
-    progress(vb, "restarting the first sweep with diameter %.3f voxels", 2 * rmed);
-    R = rmed;
-    for (auto& f : init) f.radius = R;
-    fits = first.compute(v, dom, init);
+  // The first sweep only has to bring the seeds close (the last sweep refines on all voxels): a
+  // quarter of the voxels ((i + j + k) % 4 == 0) and a 0.01-voxel tolerance.
+  first.set_stride(4);
+  first.set_tolerance(0.01);
+  // The fit needs a start radius within a few percent (neighbour terms use it). The median fitted
+  // radius of a spread-out subset of ~300 seeds (every k-th in distance-map order; the others stay
+  // at their starts as neighbours, exactly as in the full first sweep) sets it: the first sweep
+  // restarts only on the subset, then runs once over the remaining seeds.
+  std::vector<SphereFit> fits;
+  {
+    const std::size_t ns = init.size(), stride = std::max<std::size_t>(1, ns / 300);
+    std::vector<char> subset(ns, 0);
+    for (std::size_t b = 0; b < ns; b += stride) subset[b] = 1;
+    fits = first.compute(v, dom, init, &subset);
+    for (int restart = 0; restart < 3 && p_.diameter_vox <= 0; ++restart) {
+      std::vector<double> rs;
+      for (std::size_t b = 0; b < ns; ++b) if (subset[b] && fits[b].ok) rs.push_back(fits[b].radius);
+      const double rmed = median(rs);
+      if (rs.empty() || std::abs(rmed / R - 1) < 0.04) break;
+      progress(vb, "restarting the first sweep with diameter %.3f voxels", 2 * rmed);
+      R = rmed;
+      for (auto& f : init) f.radius = R;
+      fits = first.compute(v, dom, init, &subset);
+    }
+    if (stride > 1) {
+      std::vector<char> rest(ns);
+      for (std::size_t b = 0; b < ns; ++b) rest[b] = !subset[b];
+      std::vector<SphereFit> start = init;
+      std::vector<SphereFit> all = first.compute(v, dom, start, &rest);
+      for (std::size_t b = 0; b < ns; ++b) if (rest[b]) fits[b] = all[b];
+    }
   }
+  std::vector<Vec3> removed;  // centres of the fits the last filter dropped (their neighbours must refit)
   auto filter = [&](std::vector<SphereFit>& f) {
     std::vector<double> rs, cs;
     for (auto& x : f) if (x.ok) { rs.push_back(x.radius); cs.push_back(x.fg - x.bg); }
     const double rm = median(rs), cm = median(cs);
     std::vector<SphereFit> keep;
+    removed.clear();
     for (auto& x : f)
       if (x.ok && x.radius > 0.6 * rm && x.radius < 1.5 * rm && (x.fg - x.bg) > 0.35 * cm && x.quality >= p_.min_quality) keep.push_back(x);
+      else removed.push_back(x.centre);
     // Duplicates: two fits closer than half their radii sum are one bead; keep the better fit.
     std::sort(keep.begin(), keep.end(), [](const SphereFit& a, const SphereFit& b) { return a.quality > b.quality; });
     std::vector<SphereFit> out;
@@ -494,6 +518,7 @@ void SegPipeline::compute(const Volume& v) {
       for (auto& y : out)
         if ((x.centre - y.centre).norm() < 0.8 * (x.radius + y.radius)) { dup = true; break; }
       if (!dup) out.push_back(x);
+      else removed.push_back(x.centre);
     }
     n_rejected_ += int(f.size() - out.size());
     f.swap(out);
@@ -512,10 +537,14 @@ void SegPipeline::compute(const Volume& v) {
   if (p_.sweeps > 1) {
     std::vector<double> sg;
     for (auto& f : fits) sg.push_back(f.sigma);
-    set_margin(std::clamp(median(sg), 0.5, 3.0));
+    const double sg_med = std::clamp(median(sg), 0.5, 3.0);
+    set_margin(sg_med);
     // One sweep at a time, filtering in between, so that rejected seeds stop perturbing neighbours.
     SphereFitter more(std::min(p_.max_iterations, 8), 1);  // refinements start close to the optimum
+    more.set_shell(2.5, 1.0);
+    more.set_gauss_seidel(true);  // converges in fewer sweeps than Jacobi (clean RMS 0.009 -> 0.008)  // edge shell |d - R| < 2.5 sigma + 1 (the start is within ~0.1 voxel)
     for (int sw = 1; sw < p_.sweeps; ++sw) {
+      std::vector<char> active(fits.size(), 1);
       if (sw == 1) {
         // Seeds whose first fit was rejected start again, now among converged neighbours.
         const std::size_t n_before = fits.size();
@@ -530,8 +559,40 @@ void SegPipeline::compute(const Volume& v) {
           }
         }
         if (fits.size() > n_before) progress(vb, "retrying %.0f rejected seeds", double(fits.size() - n_before));
+        active.assign(fits.size(), 1);
+      } else {
+        // Later sweeps refit only the beads whose neighbourhood changed in the last one (a fit moved
+        // by more than 0.01 voxel, or one was dropped, within the interaction range of two beads):
+        // the others would reproduce their last result.
+        const double range = 2 * rm + 7 * sg_med + 3.0, cell = range;
+        std::unordered_map<long long, std::vector<Vec3>> moved;
+        auto key = [&](const Vec3& c, int da, int db, int dc) {
+          return ((long long)(int(std::floor(c.x() / cell)) + da + 1000) * 100003 + (int(std::floor(c.y() / cell)) + db + 1000)) * 100003 +
+                 (int(std::floor(c.z() / cell)) + dc + 1000);
+        };
+        const double eps = 0.01;
+        for (auto& f : fits) if (f.change > eps) moved[key(f.centre, 0, 0, 0)].push_back(f.centre);
+        for (auto& c : removed) moved[key(c, 0, 0, 0)].push_back(c);
+        int n_active = 0;
+        for (std::size_t b = 0; b < fits.size(); ++b) {
+          bool hit = false;
+          for (int da = -1; da <= 1 && !hit; ++da)
+            for (int db = -1; db <= 1 && !hit; ++db)
+              for (int dc = -1; dc <= 1 && !hit; ++dc) {
+                auto it = moved.find(key(fits[b].centre, da, db, dc));
+                if (it == moved.end()) continue;
+                for (const Vec3& c : it->second)
+                  if ((c - fits[b].centre).squaredNorm() < range * range) { hit = true; break; }
+              }
+          active[b] = hit;
+          n_active += hit;
+        }
+        progress(vb, "sweep %.0f: refitting %.0f beads whose neighbourhood changed", double(sw + 1), double(n_active));
+        if (n_active == 0) break;
       }
-      fits = more.compute(v, dom, fits);
+      more.set_tolerance(sw + 1 < p_.sweeps ? 3e-3 : 1e-3);  // the last sweep converges fully
+      more.set_stride(sw + 1 < p_.sweeps ? 3 : 1);  // intermediate sweeps on a third of the voxels
+      fits = more.compute(v, dom, fits, &active);
       rm = filter(fits);
     }
   }

@@ -2,18 +2,21 @@
 //
 // Steps (voxel units; frame of the volume: x = column, y = row, z = page):
 //  1. field of view: columns constant along z at the corners mark a circular FOV mask;
-//  2. denoise: ITK recursive Gaussian (sigma = denoise_sigma); Otsu threshold inside the FOV;
+//  2. denoise: separable sampled Gaussian (sigma = denoise_sigma) in z-chunks, 16-bit codes of
+//     the smoothed values; Otsu threshold inside the FOV (filters.hpp: no float copy of the volume);
 //  3. container (container_fit): the wall is the ring where the z-fraction of foreground is ~1: its
 //     inner edge is found on 360 rays and fitted with a circle per z-chunk (axis = line through the
 //     chunk centres); the plate is the run of slices at the bottom whose fraction inside the wall is
 //     ~1, its top face where that fraction crosses 1/2. Wall, plate and everything outside are
 //     removed from the mask (a plain Otsu keeps the wall and yields ~1000 false beads);
-//  4. seeds: ITK Maurer distance map of the mask; local maxima >= R/2 in descending order with
+//  4. seeds: exact distance map of the mask (16-bit squared, filters.hpp); local maxima >= R/2 in descending order with
 //     non-maximum suppression within 0.65 D (beads do not overlap, so two seeds closer than that
 //     are one bead): this splits touching beads without a watershed;
 //  5. expected diameter: from the distance-map maxima unless given, then the median fitted one;
-//  6. sub-voxel fit (subvoxel_fit.hpp): blurred-sphere grey-value model with neighbours, 2 sweeps,
-//     implausible fits and duplicates removed in between;
+//  6. sub-voxel fit (subvoxel_fit.hpp): blurred-sphere grey-value model with neighbours, 3 sweeps:
+//     the start radius from a ~300-seed subset, a coarse first sweep on 1/4 of the voxels, then
+//     Gauss-Seidel sweeps on the edge shell (1/3 of its voxels, then all) refitting only beads whose
+//     neighbourhood changed; implausible fits and duplicates removed in between;
 //  7. flags: cut (sphere crosses the scan border or the FOV circle), wall (reaches the inner wall),
 //     bottom (reaches the plate); fit quality = contrast / residual rms;
 //  8. container frame: axis z along the fitted axis, origin at the plate-top centre; without a

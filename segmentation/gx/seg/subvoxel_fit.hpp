@@ -12,8 +12,11 @@
 // (10 parameters: I = bg + (fg - bg + g.(x - c0)) occ; local levels and the gradient absorb cupping)
 // to the raw grey values within R + 3 sigma + 1.5 of the centre, skipping voxels outside the volume
 // and those the `FitDomain` excludes (container wall, plate, outside the field of view). Sweeps
-// over all beads (Jacobi: neighbours from the previous sweep) are repeated `sweeps` times.
+// over all beads (Jacobi: neighbours from the previous sweep, or Gauss-Seidel over spatial colour
+// classes) are repeated `sweeps` times. The profile comes from tables (blurred_ball_fast, then
+// every 1/64 voxel per (R, sigma)); J^T J is accumulated in float blocks of 64 voxels.
 #pragma once
+#include <algorithm>
 #include <vector>
 
 #include "gx/packing.hpp"
@@ -28,6 +31,7 @@ struct SphereFit {
   double quality = 0;        // |fg - bg| / rms: contrast-to-residual ratio of the fit
   int n_voxels = 0, iterations = 0;
   bool ok = false;           // converged to plausible values
+  double change = 0;         // max(|centre shift|, |radius change|, |sigma change| / 4) in the last compute (voxels)
 };
 
 // Voxels usable for fitting: inside the FOV circle, inside the container (rho < r_limit), above the
@@ -46,15 +50,38 @@ struct FitDomain {
 // The profile P and its derivatives (exposed for the tests).
 double blurred_ball(double d, double R, double sigma, double* dd = nullptr, double* dR = nullptr,
                     double* dsigma = nullptr);
+// The same with erf and exp(-x^2) from a table (absolute error < 2e-5; exact for d < 1): the fit's profile.
+double blurred_ball_fast(double d, double R, double sigma, double* dd = nullptr, double* dR = nullptr,
+                         double* dsigma = nullptr);
 
 class SphereFitter {
  public:
   SphereFitter(int max_iterations = 15, int sweeps = 2) : max_iter_(max_iterations), sweeps_(sweeps) {}
+  // Fit only the voxels of the shell |d - R| < k sigma + extra around the start sphere (0: the whole
+  // ball of radius R + 3 sigma + 1.5). The centre information sits in the blurred edge (Fisher
+  // information ~ P'(d)^2, < 2 % of it beyond 2.5 sigma), so from a close start a shell costs little
+  // precision and about a third of the voxels.
+  void set_shell(double k_sigma, double extra) { shell_k_ = k_sigma; shell_extra_ = extra; }
+  // Use only the voxels with (i + j + k) % stride == 0 (1: all): for a coarse first pass whose
+  // result later passes refine on all voxels.
+  void set_stride(int stride) { stride_ = std::max(1, stride); }
+  // Convergence: stop when a step moves centre and radius by less than this (voxels).
+  void set_tolerance(double tol) { tol_ = tol; }
+  // Neighbours fitted earlier in the same sweep enter with their new values (Gauss-Seidel over 8
+  // spatial colour classes; deterministic) instead of last sweep's (Jacobi).
+  void set_gauss_seidel(bool on) { gauss_seidel_ = on; }
   // `init`: starting centres/radii/sigma/levels (voxel units). Returns one fit per input, same order.
-  std::vector<SphereFit> compute(const Volume& volume, const FitDomain& domain, std::vector<SphereFit> init) const;
+  // `active` (same size, optional): only beads with a non-zero entry are fitted; the others are
+  // returned unchanged (change = 0) and enter the fits of their neighbours as they are.
+  std::vector<SphereFit> compute(const Volume& volume, const FitDomain& domain, std::vector<SphereFit> init,
+                                 const std::vector<char>* active = nullptr) const;
 
  private:
   int max_iter_, sweeps_;
+  double shell_k_ = 0, shell_extra_ = 0;
+  int stride_ = 1;
+  double tol_ = 1e-3;
+  bool gauss_seidel_ = false;
 };
 
 }  // namespace gx::seg

@@ -435,6 +435,66 @@ VolumeInfo itk_info(itk::ImageIOBase* io, const std::string& path) {
   return v;
 }
 
+// Where the voxels of an uncompressed NRRD / MetaImage file lie, so that a z-range can be read
+// without the rest: data file, byte offset of voxel 0, byte order. Returns false (read everything
+// through ITK) for compressed data, lists/patterns of data files and line skips.
+struct RawLayout {
+  std::string file;
+  double offset = 0;
+  bool big_endian = false;
+};
+bool raw_layout(const std::string& path, double data_bytes, RawLayout& out) {
+  std::ifstream h(path, std::ios::binary);
+  if (!h) return false;
+  const std::string e = extension(path);
+  const bool meta = e == ".mha" || e == ".mhd";
+  std::string line, data_file;
+  bool compressed = false, attached = true;
+  double skip = 0;
+  for (int n = 0; n < 400 && std::getline(h, line); ++n) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (!meta && line.empty()) break;  // NRRD: the blank line ends the header
+    const std::string l = lower(line);
+    const auto sep = line.find_first_of(meta ? "=" : ":");
+    if (sep == std::string::npos) continue;
+    std::string key = l.substr(0, sep), val = line.substr(sep + 1);
+    while (!key.empty() && key.back() == ' ') key.pop_back();
+    if (!meta && !val.empty() && val[0] == '=') continue;  // NRRD key/value pairs ("key:=value")
+    val.erase(0, val.find_first_not_of(" \t"));
+    const std::string lv = lower(val);
+    if (meta) {
+      if (key == "compresseddata" && lv == "true") compressed = true;
+      if ((key == "binarydatabyteordermsb" || key == "elementbyteordermsb") && lv == "true") out.big_endian = true;
+      if (key == "headersize") skip = std::atof(val.c_str());
+      if (key == "elementdatafile") {
+        if (lv != "local") {
+          if (lv.rfind("list", 0) == 0 || val.find('%') != std::string::npos || val.find(' ') != std::string::npos) return false;
+          attached = false;
+          data_file = val;
+        }
+        break;  // MetaImage: the data follow this line
+      }
+    } else {
+      if (key == "encoding" && lv != "raw") compressed = true;
+      if (key == "endian" && lv == "big") out.big_endian = true;
+      if (key == "byte skip" || key == "byteskip") skip = std::atof(val.c_str());
+      if ((key == "line skip" || key == "lineskip") && std::atof(val.c_str()) != 0) return false;
+      if (key == "data file" || key == "datafile") {
+        if (lv.rfind("list", 0) == 0 || val.find('%') != std::string::npos || val.find(' ') != std::string::npos) return false;
+        attached = false;
+        data_file = val;
+      }
+    }
+  }
+  if (compressed) return false;
+  out.file = attached ? path : (fs::path(path).parent_path() / data_file).string();
+  const double size = file_size(out.file);
+  if (size < data_bytes) return false;
+  // Attached data, or a header size / byte skip of -1, end the file; otherwise they start at the skip.
+  out.offset = (attached || skip < 0) ? size - data_bytes : skip;
+  return out.offset + data_bytes <= size;
+}
+
 }  // namespace
 
 double available_memory_bytes() {
@@ -512,25 +572,45 @@ Volume read_volume(const std::string& path, const ReadVolumeOptions& opt) {
     VolumeInfo info = itk_info(io.GetPointer(), path);
     int zb, ze;
     set_range(info, zb, ze);
-    const double voxels = double(info.nx) * info.ny * info.nz;
-    check_memory(path, voxels, bpv + info.bits / 8.0, opt.memory_limit);
-    std::vector<unsigned char> raw;
-    try {
-      itk::ImageIORegion region(io->GetNumberOfDimensions());
-      for (unsigned d = 0; d < io->GetNumberOfDimensions(); ++d) {
-        region.SetIndex(d, 0);
-        region.SetSize(d, io->GetDimensions(d));
-      }
-      io->SetIORegion(region);
-      raw.resize(io->GetImageSizeInBytes());
-      io->Read(raw.data());
-    } catch (const itk::ExceptionObject& ex) {
-      throw InputError(path, std::string("unreadable or truncated voxel data: ") + ex.GetDescription());
-    }
-    v.data.resize(v.size());
-    const std::size_t off = std::size_t(zb) * info.nx * info.ny;
     using C = itk::IOComponentEnum;
     const auto ct = io->GetComponentType();
+    const std::size_t plane = std::size_t(info.nx) * info.ny;
+    const std::size_t bytes = io->GetComponentSize();
+    RawLayout raw_at;
+    const bool slab_read = raw_layout(path, double(plane) * info.nz * bytes, raw_at);
+    // Uncompressed data: only the pages [zb, ze) are read; otherwise ITK reads the whole volume.
+    const double voxels = slab_read ? double(plane) * v.nz : double(plane) * info.nz;
+    check_memory(path, voxels, bpv + bytes, opt.memory_limit);
+    std::vector<unsigned char> raw;
+    std::size_t off = std::size_t(zb) * plane;
+    if (slab_read) {
+      raw.resize(std::size_t(v.nz) * plane * bytes);
+      std::FILE* f = std::fopen(raw_at.file.c_str(), "rb");
+      if (!f) throw InputError(path, "cannot open the data file " + raw_at.file);
+      const long long at = (long long)raw_at.offset + (long long)off * (long long)bytes;
+      const bool ok = fseeko(f, off_t(at), SEEK_SET) == 0 && std::fread(raw.data(), 1, raw.size(), f) == raw.size();
+      std::fclose(f);
+      if (!ok) throw InputError(path, "truncated voxel data in " + raw_at.file);
+      const uint16_t one = 1;
+      const bool host_big = *reinterpret_cast<const unsigned char*>(&one) == 0;
+      if (bytes > 1 && raw_at.big_endian != host_big)
+        for (std::size_t q = 0; q < raw.size(); q += bytes) std::reverse(raw.begin() + q, raw.begin() + q + bytes);
+      off = 0;
+    } else {
+      try {
+        itk::ImageIORegion region(io->GetNumberOfDimensions());
+        for (unsigned d = 0; d < io->GetNumberOfDimensions(); ++d) {
+          region.SetIndex(d, 0);
+          region.SetSize(d, io->GetDimensions(d));
+        }
+        io->SetIORegion(region);
+        raw.resize(io->GetImageSizeInBytes());
+        io->Read(raw.data());
+      } catch (const itk::ExceptionObject& ex) {
+        throw InputError(path, std::string("unreadable or truncated voxel data: ") + ex.GetDescription());
+      }
+    }
+    v.data.resize(v.size());
     for (std::size_t i = 0; i < v.size(); ++i) {
       const std::size_t j = off + i;
       float x = 0;

@@ -210,6 +210,7 @@ void read_checkpoint_state(const std::string& path, DemSystem& sys) {
   if (dt != sys.params().dt) throw InputError(path, "checkpoint time step differs from its configuration");
   sys.restore_skin(skin);
   sys.update_uniformity();
+  sys.refresh_list_state();
   char end[4];
   s.read(end, 4);
   if (!s || std::memcmp(end, "END!", 4) != 0) throw InputError(path, "truncated checkpoint");

@@ -4,12 +4,35 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 #include "gx/errors.hpp"
+#include "gx/sim/contact_batch.hpp"
 #include "gx/sim/integrator.hpp"
 
 namespace gx::sim {
+
+namespace {
+// Per-particle record of the force loop: the state a contact reads, packed so that one pointer
+// reaches all of it (the SoA arrays need ~20 live pointers: more than x86-64 has registers, and
+// the spills cost more than the contact arithmetic). Field pairs (x y)(z r)(vx vy)(vz wx)(wy wz)
+// (m pad) are what the two-lane loads of the force loop transpose. Written by the first half of
+// velocity Verlet (so that the force loop needs no packing pass of its own), or packed from the
+// arrays when something else changed them.
+// Two parts: positions (x y z r, 32 bytes: what the pair test of every list pair reads) and the
+// rest (vx vy vz wx wy wz m pad, one 64-byte line: read by contacts only).
+constexpr std::size_t kRecP = 4;  // x y z r
+constexpr std::size_t kRecV = 8;  // vx vy vz wx wy wz m pad
+// Layout of rec_: 64-byte aligned P part of n records, then the V part, also aligned.
+inline double* align64(double* p) {
+  return reinterpret_cast<double*>((reinterpret_cast<std::uintptr_t>(p) + 63) & ~static_cast<std::uintptr_t>(63));
+}
+inline std::size_t rec_doubles(std::size_t n) { return (kRecP + kRecV) * n + 16; }
+inline double* rec_p(std::vector<double>& rec) { return align64(rec.data()); }
+inline double* rec_v(std::vector<double>& rec, std::size_t n) { return align64(rec_p(rec) + kRecP * n); }
+constexpr std::size_t kBuf = 6;   // fx fy fz tx ty tz
+}  // namespace
 
 DemSystem::DemSystem(SystemParams params, Walls walls) : params_(params), walls_(walls) {
   if (!(params_.dt > 0.0)) throw UsageError("time step must be > 0");
@@ -43,6 +66,8 @@ void DemSystem::initialise() {
 }
 
 void DemSystem::update_uniformity() {
+  rec_static_ok_ = false;
+  rec_fresh_ = false;
   mono_ = true;
   for (std::size_t i = 1; i < p_.size() && mono_; ++i) mono_ = p_.radius[i] == p_.radius[0] && p_.mass[i] == p_.mass[0];
 }
@@ -59,7 +84,9 @@ void DemSystem::rebuild() {
   if (!identity) {
     p_.permute(order);
     hist_.permute_walls(order);
+    rec_static_ok_ = false;
   }
+  rec_fresh_ = false;
   list_.build(p_);
   if (params_.model.tangential == TangentialModel::history) {
     std::vector<uint32_t> perm = order;
@@ -67,6 +94,28 @@ void DemSystem::rebuild() {
   } else {
     hist_.pair_xi.clear();
   }
+  refresh_list_state();
+}
+
+void DemSystem::refresh_list_state() {
+  const std::vector<uint32_t>& start = list_.start();
+  const std::size_t np = list_.pairs();
+  row_.resize(np);
+  for (std::size_t i = 0; i + 1 < start.size(); ++i)
+    for (uint32_t k = start[i]; k < start[i + 1]; ++k) row_[k] = static_cast<uint32_t>(i);
+  // A pair whose history may be non-zero is flagged as touching: a zero history needs no reset.
+  touch_.assign(np, 0);
+  if (hist_.pair_xi.size() == 3 * np)
+    for (std::size_t k = 0; k < np; ++k)
+      touch_[k] = hist_.pair_xi[3 * k] != 0.0 || hist_.pair_xi[3 * k + 1] != 0.0 || hist_.pair_xi[3 * k + 2] != 0.0;
+  const std::size_t n = p_.size();
+  wtouch_.assign(n, 0);
+  if (hist_.wall_xi.size() == static_cast<std::size_t>(kWallCount) * 3 * n)
+    for (int w = 0; w < kWallCount; ++w)
+      for (std::size_t i = 0; i < n; ++i) {
+        const double* h = hist_.wall_xi.data() + (static_cast<std::size_t>(w) * n + i) * 3;
+        if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) wtouch_[i] |= static_cast<uint8_t>(1u << w);
+      }
 }
 
 void DemSystem::compute_forces(bool advance_history) {
@@ -81,35 +130,118 @@ void DemSystem::compute_forces(bool advance_history) {
   }
 }
 
-void DemSystem::step() {
-  const double moved2 = initial_integrate(p_, walls_.lid, params_.dt, params_.threads, list_.reference_mut());
-  time_ += params_.dt;
-  ++step_;
-  if (moved2 > 0.25 * list_.skin() * list_.skin() || list_.reference_mut().size() != 3 * p_.size()) rebuild();
-  // Forces at t + dt with the second half-kick fused into the reduction pass.
-  final_kick_ = true;
-  compute_forces(true);
-  final_kick_ = false;
-  if (walls_.lid.present) walls_.lid.v += 0.5 * params_.dt * walls_.lid.f / walls_.lid.mass;
+void DemSystem::step() { run(1); }
+
+void DemSystem::run(long long steps) {
+  if (steps <= 0) return;
+  const double dt = params_.dt, dtf = 0.5 * dt;
+  double moved2 = integrate_first_half();
+  for (long long s = 0; s < steps; ++s) {
+    time_ += dt;
+    ++step_;
+    if (moved2 > 0.25 * list_.skin() * list_.skin() || list_.reference_mut().size() != 3 * p_.size()) rebuild();
+    // Forces at t + dt with the second half-kick fused into the reduction pass, and, unless this
+    // is the last step, the first half of the next step too (the same operations in the same
+    // order as integrate_first_half: run(k) and k x step() give the same bits).
+    const bool fuse = s + 1 < steps;
+    final_kick_ = true;
+    fuse_next_ = fuse;
+    compute_forces(true);
+    final_kick_ = false;
+    fuse_next_ = false;
+    FreeLid& lid = walls_.lid;
+    if (lid.present) lid.v += 0.5 * dt * lid.f / lid.mass;
+    if (fuse) {
+      if (lid.present) {
+        lid.v += dtf * lid.f / lid.mass;
+        lid.z += dt * lid.v;
+      }
+      moved2 = next_moved2_;
+    }
+  }
+}
+
+// First half of velocity Verlet, as integrator.cpp's initial_integrate (same operations in the
+// same order), also writing the moving part of the force loop's records. Returns the largest
+// squared displacement since the last list build.
+double DemSystem::integrate_first_half() {
+  const double dt = params_.dt, dtf = 0.5 * dt;
+  const long n = static_cast<long>(p_.size());
+  ParticleData& p = p_;
+  double* x = p.x.data(); double* y = p.y.data(); double* z = p.z.data();
+  double* vx = p.vx.data(); double* vy = p.vy.data(); double* vz = p.vz.data();
+  double* wx = p.wx.data(); double* wy = p.wy.data(); double* wz = p.wz.data();
+  const double* fx = p.fx.data(); const double* fy = p.fy.data(); const double* fz = p.fz.data();
+  const double* tx = p.tx.data(); const double* ty = p.ty.data(); const double* tz = p.tz.data();
+  const double* im = p.inv_mass.data(); const double* ii = p.inv_inertia.data();
+  const std::vector<double>& reference = list_.reference_mut();
+  const bool check = reference.size() == 3 * static_cast<std::size_t>(n);
+  const double* ref = reference.data();
+  // Frictionless: the torques are exactly zero (no tangential force), so w += b t changes nothing.
+  const bool rot = params_.model.tangential == TangentialModel::history;
+  const bool mono = mono_ && n > 0;
+  const double im0 = mono ? im[0] : 0.0, ii0 = mono ? ii[0] : 0.0;
+  const bool write_rec = rec_static_ok_ && rec_.size() == rec_doubles(static_cast<std::size_t>(n));
+  double* recp = rec_p(rec_);
+  double* recv = rec_v(rec_, static_cast<std::size_t>(n));
+  double moved2 = 0.0;
+  const int threads = params_.threads;
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) reduction(max : moved2)
+  for (long i = 0; i < n; ++i) {
+    // Locals: each value loaded and stored once (the arrays may alias as far as the compiler knows).
+    const double a = dtf * (mono ? im0 : im[i]);
+    const double vxi = vx[i] + a * fx[i], vyi = vy[i] + a * fy[i], vzi = vz[i] + a * fz[i];
+    const double xi = x[i] + dt * vxi, yi = y[i] + dt * vyi, zi = z[i] + dt * vzi;
+    vx[i] = vxi; vy[i] = vyi; vz[i] = vzi;
+    x[i] = xi; y[i] = yi; z[i] = zi;
+    double wxi = 0, wyi = 0, wzi = 0;
+    if (rot) {
+      const double b = dtf * (mono ? ii0 : ii[i]);
+      wxi = wx[i] + b * tx[i]; wyi = wy[i] + b * ty[i]; wzi = wz[i] + b * tz[i];
+      wx[i] = wxi; wy[i] = wyi; wz[i] = wzi;
+    }
+    if (check) {
+      const double dx = xi - ref[3 * i], dy = yi - ref[3 * i + 1], dz = zi - ref[3 * i + 2];
+      moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
+    }
+    if (write_rec) {
+      double* q = recp + kRecP * static_cast<std::size_t>(i);
+      q[0] = xi; q[1] = yi; q[2] = zi;
+      double* u = recv + kRecV * static_cast<std::size_t>(i);
+      u[0] = vxi; u[1] = vyi; u[2] = vzi;
+      if (rot) {
+        u[3] = wxi; u[4] = wyi; u[5] = wzi;
+      }
+    }
+  }
+  FreeLid& lid = walls_.lid;
+  if (lid.present) {
+    lid.v += dtf * lid.f / lid.mass;
+    lid.z += dt * lid.v;
+  }
+  rec_fresh_ = write_rec;
+  return moved2;
 }
 
 namespace {
 
-// Per-particle record of the force loop: the state a contact reads, packed so that one pointer
-// reaches all of it (the SoA arrays need ~20 live pointers: more than x86-64 has registers, and
-// the spills cost more than the contact arithmetic).
-constexpr std::size_t kRec = 12;  // x y z r vx vy vz wx wy wz m pad
-constexpr std::size_t kBuf = 6;   // fx fy fz tx ty tz
+// Rows per block: the block's candidate contacts (12 bytes each) stay in L1 between the passes.
+constexpr std::size_t kBlockRows = 128;
 
 struct KernelArgs {
-  const double* rec;
+  const double* rp;  // positions part of the records
+  const double* rv;  // velocities part
   const uint32_t* start;
   const uint32_t* nbr;
+  const uint32_t* row;
+  uint8_t* touch;
+  uint8_t* wtouch;
   double* pxi;
   double* wxi;
   std::size_t n;
   ContactModelSpec spec;
   PairCoefficients pp, pw;
+  batch::BatchCoefficients bpp;
   DampingPrefactors dp_pp, dp_pw;
   double reff_pp, dth;
   bool walls_on, lid_on;
@@ -121,133 +253,359 @@ struct KernelAcc {
   std::size_t contacts = 0;
 };
 
-// Contact forces of rows [begin, end) of the half list into buf (kBuf per particle). The
-// arithmetic and its order are those of the per-contact law (contact_model.hpp).
+// Contact forces of rows [begin, end) of the half list into buf (kBuf per particle), block by
+// block in three steps:
+//  1. every pair of the block's rows is tested (r^2 < (r_i + r_j)^2) and the touching ones are
+//     appended to a candidate list without a branch: about half of the list pairs touch, so the
+//     test is unpredictable and a branch on it mispredicted once per two pairs. The history of a
+//     pair that stopped touching is zeroed here (LIGGGHTS: history only while in contact); the
+//     touch flags make that a rare, well-predicted branch instead of three loads per pair.
+//  2. the contacts, two per SSE2 instruction (contact_batch.hpp; the odd one scalar), accumulated
+//     into buf in list order: the same sums in the same order for any pairing of the lanes.
+//  3. the walls of the block's rows.
 template <TangentialModel TM, bool Mono>
-void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double* __restrict buf, KernelAcc& acc) {
-  const double* __restrict rec = a.rec;
+void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double* __restrict buf, KernelAcc& acc,
+                ContactScratch& scratch) {
+  using batch::Vec3;
+  constexpr bool kHist = TM == TangentialModel::history;
+  const double* __restrict rp = a.rp;
+  const double* __restrict rv = a.rv;
   const uint32_t* __restrict start = a.start;
   const uint32_t* __restrict nbr = a.nbr;
+  const uint32_t* __restrict row = a.row;
+  uint8_t* __restrict touch = a.touch;
+  uint8_t* __restrict wtouch = a.wtouch;
   double* __restrict pxi = a.pxi;
   double* __restrict wxi = a.wxi;
   const std::size_t n = a.n;
   const ContactModelSpec spec = a.spec;
-  const PairCoefficients pp = a.pp, pw = a.pw;
-  const DampingPrefactors dp_pp = a.dp_pp, dp_pw = a.dp_pw;
-  const double reff_pp = a.reff_pp, dth = a.dth;
+  const PairCoefficients pw = a.pw;
+  const batch::BatchCoefficients bc = a.bpp;
+  const DampingPrefactors dp_pw = a.dp_pw;
+  const double dth = a.dth;
   double lidf = acc.lidf, maxov = acc.maxov;
   std::size_t ncontacts = acc.contacts;
-  for (std::size_t i = begin; i < end; ++i) {
-    const double* ri_rec = rec + kRec * i;
-    const double xi_ = ri_rec[0], yi_ = ri_rec[1], zi_ = ri_rec[2], ri = ri_rec[3];
-    const double vxi = ri_rec[4], vyi = ri_rec[5], vzi = ri_rec[6];
-    const double wxi_ = ri_rec[7], wyi = ri_rec[8], wzi = ri_rec[9], mi = ri_rec[10];
-    double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-    const uint32_t kend = start[i + 1];
-    for (uint32_t k = start[i]; k < kend; ++k) {
-      const uint32_t j = nbr[k];
-      const double* rj_rec = rec + kRec * j;
-      const double dx = xi_ - rj_rec[0], dy = yi_ - rj_rec[1], dz = zi_ - rj_rec[2];
-      const double rj = rj_rec[3];
-      const double rsum = ri + rj;
-      const double rsq = dx * dx + dy * dy + dz * dz;
-      if (rsq >= rsum * rsum) {
-        // Contact lost: forget its history (read first: most entries are zero already).
-        if constexpr (TM == TangentialModel::history)
-          if (pxi[3 * k] != 0.0 || pxi[3 * k + 1] != 0.0 || pxi[3 * k + 2] != 0.0)
-            pxi[3 * k] = pxi[3 * k + 1] = pxi[3 * k + 2] = 0.0;
-        continue;
-      }
-      const double r = std::sqrt(rsq), rinv = 1.0 / r;
-      const double delta = rsum - r;
-      const double en[3] = {dx * rinv, dy * rinv, dz * rinv};
-      const double vr[3] = {vxi - rj_rec[4], vyi - rj_rec[5], vzi - rj_rec[6]};
-      const double cri = ri - 0.5 * delta, crj = rj - 0.5 * delta;
-      double wr[3] = {0, 0, 0};
-      if constexpr (TM == TangentialModel::history) {
-        wr[0] = cri * wxi_ + crj * rj_rec[7];
-        wr[1] = cri * wyi + crj * rj_rec[8];
-        wr[2] = cri * wzi + crj * rj_rec[9];
-      }
-      double f[3], tq[3];
-      if constexpr (Mono) {
-        hertz_contact<TM>(pp, spec, delta, reff_pp, dp_pp, en, vr, wr, dth, pxi + 3 * k, f, tq);
-      } else {
-        const double mj = rj_rec[10];
-        const DampingPrefactors dp = damping_prefactors(pp, mi * mj / (mi + mj));
-        hertz_contact<TM>(pp, spec, delta, ri * rj / rsum, dp, en, vr, wr, dth, pxi + 3 * k, f, tq);
-      }
-      double* bj = buf + kBuf * j;
-      fxi += f[0]; fyi += f[1]; fzi += f[2];
-      bj[0] -= f[0]; bj[1] -= f[1]; bj[2] -= f[2];
-      if constexpr (TM == TangentialModel::history) {
-        txi -= cri * tq[0]; tyi -= cri * tq[1]; tzi -= cri * tq[2];
-        bj[3] -= crj * tq[0]; bj[4] -= crj * tq[1]; bj[5] -= crj * tq[2];
-      }
-      maxov = std::max(maxov, delta);
-      ++ncontacts;
+
+  // Adds one contact's force and torques to i and j (buf layout fx fy fz tx ty tz).
+  auto deposit = [&](uint32_t i, uint32_t j, const batch::ContactOut<double>& o) __attribute__((always_inline)) {
+    double* bi = buf + kBuf * i;
+    double* bj = buf + kBuf * j;
+    bi[0] += o.f.x; bi[1] += o.f.y; bi[2] += o.f.z;
+    bj[0] -= o.f.x; bj[1] -= o.f.y; bj[2] -= o.f.z;
+    if constexpr (kHist) {
+      bi[3] -= o.ti.x; bi[4] -= o.ti.y; bi[5] -= o.ti.z;
+      bj[3] -= o.tj.x; bj[4] -= o.tj.y; bj[5] -= o.tj.z;
     }
-    if (a.walls_on) {
-      // Three walls in a fixed order (bottom plate, normal +z; cylinder, normal inwards; lid,
-      // normal -z), each tested with one compare before any contact work.
-      auto forget = [&](int w) {
-        if constexpr (TM == TangentialModel::history) {
-          double* h = wxi + (static_cast<std::size_t>(w) * n + i) * 3;
-          if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) h[0] = h[1] = h[2] = 0.0;
-        }
+    maxov = std::max(maxov, o.delta);
+  };
+
+  for (std::size_t b0 = begin; b0 < end; b0 += kBlockRows) {
+    const std::size_t b1 = std::min(end, b0 + kBlockRows);
+    const uint32_t k0 = start[b0], k1 = start[b1];
+    // Room for the block's pairs (step 1) and its rows (step 3).
+    const std::size_t room = std::max<std::size_t>(k1 - k0, b1 - b0);
+    if (scratch.ci.size() < room) {
+      scratch.ci.resize(room);
+      scratch.cj.resize(room);
+      scratch.ck.resize(room);
+    }
+    uint32_t* __restrict ci = scratch.ci.data();
+    uint32_t* __restrict cj = scratch.cj.data();
+    uint32_t* __restrict ck = scratch.ck.data();
+    // 1. Candidates.
+    std::size_t nc = 0;
+    uint32_t k = k0;
+    auto keep = [&](uint32_t kk, uint32_t i, uint32_t j, bool t) __attribute__((always_inline)) {
+      ci[nc] = i;
+      cj[nc] = j;
+      ck[nc] = kk;
+      nc += t;
+      if constexpr (kHist) {
+        const uint8_t was = touch[kk];
+        touch[kk] = t;
+        if (was > static_cast<uint8_t>(t)) pxi[3 * kk] = pxi[3 * kk + 1] = pxi[3 * kk + 2] = 0.0;
+      }
+    };
+    for (; k < k1; ++k) {
+      const uint32_t i = row[k], j = nbr[k];
+      const double* qi = rp + kRecP * i;
+      const double* qj = rp + kRecP * j;
+      const double dx = qi[0] - qj[0], dy = qi[1] - qj[1], dz = qi[2] - qj[2];
+      const double rsum = qi[3] + qj[3];
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      keep(k, i, j, !(rsq >= rsum * rsum));
+    }
+    ncontacts += nc;
+    // 2. Contacts.
+    std::size_t c = 0;
+#if GX_SIM_HAVE_D2
+    {
+      using batch::D2;
+      // Lanes (lo, hi) = contacts (c, c + 1); fields pairs of the record (see kRec).
+      struct Rec2 {
+        D2 x, y, z, r, vx, vy, vz, wx, wy, wz, m;
       };
-      auto touch = [&](int w, double delta, const double en[3], double vwall_z) __attribute__((always_inline)) {
-        double* h = wxi + (static_cast<std::size_t>(w) * n + i) * 3;
-        const double vr[3] = {vxi, vyi, vzi - vwall_z};
-        const double cri = ri - 0.5 * delta;
-        const double wr[3] = {cri * wxi_, cri * wyi, cri * wzi};
-        double f[3], tq[3];
-        DampingPrefactors dp = dp_pw;
-        if constexpr (!Mono) dp = damping_prefactors(pw, mi);
-        hertz_contact<TM>(pw, spec, delta, ri, dp, en, vr, wr, dth, h, f, tq);
-        fxi += f[0]; fyi += f[1]; fzi += f[2];
-        if constexpr (TM == TangentialModel::history) {
-          txi -= cri * tq[0]; tyi -= cri * tq[1]; tzi -= cri * tq[2];
+      auto load2 = [&](uint32_t ia, uint32_t ib) __attribute__((always_inline)) {
+        Rec2 q;
+        const double* A = rp + kRecP * ia;
+        const double* B = rp + kRecP * ib;
+        __m128d a0 = _mm_load_pd(A), b0 = _mm_load_pd(B);
+        q.x = _mm_unpacklo_pd(a0, b0); q.y = _mm_unpackhi_pd(a0, b0);
+        a0 = _mm_load_pd(A + 2); b0 = _mm_load_pd(B + 2);
+        q.z = _mm_unpacklo_pd(a0, b0); q.r = _mm_unpackhi_pd(a0, b0);
+        A = rv + kRecV * ia;
+        B = rv + kRecV * ib;
+        a0 = _mm_load_pd(A); b0 = _mm_load_pd(B);
+        q.vx = _mm_unpacklo_pd(a0, b0); q.vy = _mm_unpackhi_pd(a0, b0);
+        a0 = _mm_load_pd(A + 2); b0 = _mm_load_pd(B + 2);
+        q.vz = _mm_unpacklo_pd(a0, b0);
+        if constexpr (kHist) {
+          q.wx = _mm_unpackhi_pd(a0, b0);
+          a0 = _mm_load_pd(A + 4); b0 = _mm_load_pd(B + 4);
+          q.wy = _mm_unpacklo_pd(a0, b0); q.wz = _mm_unpackhi_pd(a0, b0);
         }
-        if (w == kWallLid) lidf -= f[2];
-        maxov = std::max(maxov, delta);
+        if constexpr (!Mono) q.m = _mm_unpacklo_pd(_mm_load_sd(A + 6), _mm_load_sd(B + 6));
+        return q;
       };
-      {
-        const double delta = ri - (zi_ - a.zb);
-        if (delta > 0.0) {
-          const double en[3] = {0, 0, 1};
-          touch(kWallBottom, delta, en, a.vb);
+      auto load_xi = [&](const double* h0, const double* h1) __attribute__((always_inline)) {
+        const __m128d a0 = _mm_loadu_pd(h0), b0 = _mm_loadu_pd(h1);
+        return Vec3<D2>{_mm_unpacklo_pd(a0, b0), _mm_unpackhi_pd(a0, b0),
+                        _mm_unpacklo_pd(_mm_load_sd(h0 + 2), _mm_load_sd(h1 + 2))};
+      };
+      auto store_xi = [&](double* h0, double* h1, const Vec3<D2>& xi) __attribute__((always_inline)) {
+        _mm_storel_pd(h0, xi.x.v); _mm_storel_pd(h0 + 1, xi.y.v); _mm_storel_pd(h0 + 2, xi.z.v);
+        _mm_storeh_pd(h1, xi.x.v); _mm_storeh_pd(h1 + 1, xi.y.v); _mm_storeh_pd(h1 + 2, xi.z.v);
+      };
+      // Deposits lane 0 (contact i0-j0), then lane 1 (list order). a - b == a + (-b) exactly, so
+      // the torque terms of i go in negated.
+      auto deposit2 = [&](uint32_t i0, uint32_t j0, uint32_t i1, uint32_t j1, const Vec3<D2>& f, const Vec3<D2>& ti,
+                          const Vec3<D2>& tj, D2 delta) __attribute__((always_inline)) {
+        double* bi = buf + kBuf * i0;
+        double* bj = buf + kBuf * j0;
+        const __m128d fxy = _mm_unpacklo_pd(f.x.v, f.y.v);
+        _mm_storeu_pd(bi, _mm_add_pd(_mm_loadu_pd(bi), fxy));
+        _mm_storeu_pd(bj, _mm_sub_pd(_mm_loadu_pd(bj), fxy));
+        if constexpr (kHist) {
+          const D2 nti_x = -ti.x, nti_y = -ti.y, nti_z = -ti.z;
+          _mm_storeu_pd(bi + 2, _mm_add_pd(_mm_loadu_pd(bi + 2), _mm_unpacklo_pd(f.z.v, nti_x.v)));
+          _mm_storeu_pd(bi + 4, _mm_add_pd(_mm_loadu_pd(bi + 4), _mm_unpacklo_pd(nti_y.v, nti_z.v)));
+          _mm_storeu_pd(bj + 2, _mm_sub_pd(_mm_loadu_pd(bj + 2), _mm_unpacklo_pd(f.z.v, tj.x.v)));
+          _mm_storeu_pd(bj + 4, _mm_sub_pd(_mm_loadu_pd(bj + 4), _mm_unpacklo_pd(tj.y.v, tj.z.v)));
+          bi = buf + kBuf * i1;
+          bj = buf + kBuf * j1;
+          const __m128d gxy = _mm_unpackhi_pd(f.x.v, f.y.v);
+          _mm_storeu_pd(bi, _mm_add_pd(_mm_loadu_pd(bi), gxy));
+          _mm_storeu_pd(bj, _mm_sub_pd(_mm_loadu_pd(bj), gxy));
+          _mm_storeu_pd(bi + 2, _mm_add_pd(_mm_loadu_pd(bi + 2), _mm_unpackhi_pd(f.z.v, nti_x.v)));
+          _mm_storeu_pd(bi + 4, _mm_add_pd(_mm_loadu_pd(bi + 4), _mm_unpackhi_pd(nti_y.v, nti_z.v)));
+          _mm_storeu_pd(bj + 2, _mm_sub_pd(_mm_loadu_pd(bj + 2), _mm_unpackhi_pd(f.z.v, tj.x.v)));
+          _mm_storeu_pd(bj + 4, _mm_sub_pd(_mm_loadu_pd(bj + 4), _mm_unpackhi_pd(tj.y.v, tj.z.v)));
         } else {
-          forget(kWallBottom);
+          (void)ti;
+          (void)tj;
+          double fz[2];
+          _mm_storeu_pd(fz, f.z.v);
+          bi[2] += fz[0];
+          bj[2] -= fz[0];
+          bi = buf + kBuf * i1;
+          bj = buf + kBuf * j1;
+          const __m128d gxy = _mm_unpackhi_pd(f.x.v, f.y.v);
+          _mm_storeu_pd(bi, _mm_add_pd(_mm_loadu_pd(bi), gxy));
+          _mm_storeu_pd(bj, _mm_sub_pd(_mm_loadu_pd(bj), gxy));
+          bi[2] += fz[1];
+          bj[2] -= fz[1];
+        }
+        double dl[2];
+        _mm_storeu_pd(dl, delta.v);
+        maxov = std::max(maxov, dl[0]);
+        maxov = std::max(maxov, dl[1]);
+      };
+      // Geometry and velocities of contacts c, c + 1 as lanes.
+      struct Lane2 {
+        Vec3<D2> d, vr, wi, wj;
+        D2 rsq, ri, rj, mi, mj;
+      };
+      auto lanes = [&](std::size_t c) __attribute__((always_inline)) {
+        const Rec2 qi = load2(ci[c], ci[c + 1]);
+        const Rec2 qj = load2(cj[c], cj[c + 1]);
+        Lane2 l;
+        l.d = {qi.x - qj.x, qi.y - qj.y, qi.z - qj.z};
+        l.rsq = l.d.x * l.d.x + l.d.y * l.d.y + l.d.z * l.d.z;
+        l.vr = {qi.vx - qj.vx, qi.vy - qj.vy, qi.vz - qj.vz};
+        if constexpr (kHist) {
+          l.wi = {qi.wx, qi.wy, qi.wz};
+          l.wj = {qj.wx, qj.wy, qj.wz};
+        }
+        l.ri = qi.r;
+        l.rj = qj.r;
+        if constexpr (!Mono) {
+          l.mi = qi.m;
+          l.mj = qj.m;
+        }
+        return l;
+      };
+      // Four contacts per iteration (two independent SSE2 chains), then two, then one.
+      {
+        using batch::D4;
+        const D4 reff_m = batch::splat<D4>(a.reff_pp), dn_m = batch::splat<D4>(a.dp_pp.dn);
+        const D4 dt_m = batch::splat<D4>(a.dp_pp.dt), dth4 = batch::splat<D4>(dth);
+        auto join = [](const Vec3<D2>& lo, const Vec3<D2>& hi) {
+          return Vec3<D4>{{lo.x, hi.x}, {lo.y, hi.y}, {lo.z, hi.z}};
+        };
+        auto part = [](const Vec3<D4>& v, bool hi) {
+          return hi ? Vec3<D2>{v.x.hi, v.y.hi, v.z.hi} : Vec3<D2>{v.x.lo, v.y.lo, v.z.lo};
+        };
+        for (; c + 4 <= nc; c += 4) {
+          const Lane2 A = lanes(c), B = lanes(c + 2);
+          double* h0 = pxi + 3 * static_cast<std::size_t>(ck[c]);
+          double* h1 = pxi + 3 * static_cast<std::size_t>(ck[c + 1]);
+          double* h2 = pxi + 3 * static_cast<std::size_t>(ck[c + 2]);
+          double* h3 = pxi + 3 * static_cast<std::size_t>(ck[c + 3]);
+          Vec3<D4> xi{};
+          if constexpr (kHist) xi = join(load_xi(h0, h1), load_xi(h2, h3));
+          const D4 ri{A.ri, B.ri}, rj{A.rj, B.rj};
+          D4 reff = reff_m, dn = dn_m, dtp = dt_m;
+          if constexpr (!Mono) batch::pair_reff_damping<D4>(bc, ri, rj, D4{A.mi, B.mi}, D4{A.mj, B.mj}, reff, dn, dtp);
+          const batch::ContactOut<D4> o = batch::contact<TM, D4>(bc, join(A.d, B.d), D4{A.rsq, B.rsq}, ri, rj, join(A.vr, B.vr),
+                                                                 join(A.wi, B.wi), join(A.wj, B.wj), reff, dn, dtp, dth4, xi);
+          if constexpr (kHist) {
+            store_xi(h0, h1, part(xi, false));
+            store_xi(h2, h3, part(xi, true));
+          }
+          deposit2(ci[c], cj[c], ci[c + 1], cj[c + 1], part(o.f, false), part(o.ti, false), part(o.tj, false), o.delta.lo);
+          deposit2(ci[c + 2], cj[c + 2], ci[c + 3], cj[c + 3], part(o.f, true), part(o.ti, true), part(o.tj, true), o.delta.hi);
         }
       }
-      {
-        const double rho2 = xi_ * xi_ + yi_ * yi_;
-        bool hit = false;
-        if (!(rho2 < (a.R - ri) * (a.R - ri))) {  // near the wall only: no sqrt otherwise
-          const double rho = std::sqrt(rho2);
-          const double delta = ri - (a.R - rho);
-          if (delta > 0.0 && rho > 0.0) {
-            const double en[3] = {-xi_ / rho, -yi_ / rho, 0};
-            touch(kWallCylinder, delta, en, 0.0);
-            hit = true;
+      const D2 reff_m = batch::splat<D2>(a.reff_pp), dn_m = batch::splat<D2>(a.dp_pp.dn);
+      const D2 dt_m = batch::splat<D2>(a.dp_pp.dt), dth2 = batch::splat<D2>(dth);
+      for (; c + 2 <= nc; c += 2) {
+        const Lane2 A = lanes(c);
+        double* h0 = pxi + 3 * static_cast<std::size_t>(ck[c]);
+        double* h1 = pxi + 3 * static_cast<std::size_t>(ck[c + 1]);
+        Vec3<D2> xi{};
+        if constexpr (kHist) xi = load_xi(h0, h1);
+        D2 reff = reff_m, dn = dn_m, dtp = dt_m;
+        if constexpr (!Mono) batch::pair_reff_damping<D2>(bc, A.ri, A.rj, A.mi, A.mj, reff, dn, dtp);
+        const batch::ContactOut<D2> o = batch::contact<TM, D2>(bc, A.d, A.rsq, A.ri, A.rj, A.vr, A.wi, A.wj, reff, dn, dtp, dth2, xi);
+        if constexpr (kHist) store_xi(h0, h1, xi);
+        deposit2(ci[c], cj[c], ci[c + 1], cj[c + 1], o.f, o.ti, o.tj, o.delta);
+      }
+    }
+#endif
+    for (; c < nc; ++c) {
+      const uint32_t i = ci[c], j = cj[c];
+      const double* qi = rp + kRecP * i;
+      const double* qj = rp + kRecP * j;
+      const double* ui = rv + kRecV * i;
+      const double* uj = rv + kRecV * j;
+      const Vec3<double> d{qi[0] - qj[0], qi[1] - qj[1], qi[2] - qj[2]};
+      const double rsq = d.x * d.x + d.y * d.y + d.z * d.z;
+      const Vec3<double> vr{ui[0] - uj[0], ui[1] - uj[1], ui[2] - uj[2]};
+      const Vec3<double> wi{ui[3], ui[4], ui[5]}, wj{uj[3], uj[4], uj[5]};
+      double* h = pxi + 3 * static_cast<std::size_t>(ck[c]);
+      Vec3<double> xi{0, 0, 0};
+      if constexpr (kHist) xi = {h[0], h[1], h[2]};
+      double reff = a.reff_pp, dn = a.dp_pp.dn, dtp = a.dp_pp.dt;
+      if constexpr (!Mono) batch::pair_reff_damping<double>(bc, qi[3], qj[3], ui[6], uj[6], reff, dn, dtp);
+      const batch::ContactOut<double> o = batch::contact<TM, double>(bc, d, rsq, qi[3], qj[3], vr, wi, wj, reff, dn, dtp, dth, xi);
+      if constexpr (kHist) {
+        h[0] = xi.x;
+        h[1] = xi.y;
+        h[2] = xi.z;
+      }
+      deposit(i, j, o);
+    }
+    // 3. Walls, in a fixed order (bottom plate, normal +z; cylinder, normal inwards; lid, normal
+    // -z). A branch-free pass first keeps the rows near a wall or with a wall history to reset
+    // (wtouch bit w: the history of wall w may be non-zero); only those do the wall work.
+    if (a.walls_on) {
+      std::size_t nw = 0;
+      const double zb = a.zb, zl = a.lid_on ? a.zl : 1e300, R = a.R;
+      for (std::size_t i = b0; i < b1; ++i) {
+        const double* q = rp + kRecP * i;
+        const double x = q[0], y = q[1], z = q[2], r = q[3];
+        const bool near = (r - (z - zb) > 0.0) | !(x * x + y * y < (R - r) * (R - r)) | (r - (zl - z) > 0.0);
+        ci[nw] = static_cast<uint32_t>(i);
+        nw += near | (kHist && wtouch[i] != 0);
+      }
+      for (std::size_t c2 = 0; c2 < nw; ++c2) {
+        const std::size_t i = ci[c2];
+        const double* ri_rec = rp + kRecP * i;
+        const double xi_ = ri_rec[0], yi_ = ri_rec[1], zi_ = ri_rec[2], ri = ri_rec[3];
+        const double* ui = rv + kRecV * i;
+        const double vxi = ui[0], vyi = ui[1], vzi = ui[2];
+        const double wxi_ = ui[3], wyi = ui[4], wzi = ui[5], mi = ui[6];
+        double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+        uint8_t flags = 0;
+        auto forget = [&](int w) {
+          if constexpr (kHist) {
+            if (wtouch[i] & (1u << w)) {
+              double* h = wxi + (static_cast<std::size_t>(w) * n + i) * 3;
+              h[0] = h[1] = h[2] = 0.0;
+            }
+          }
+        };
+        auto wall = [&](int w, double delta, const double en[3], double vwall_z) __attribute__((always_inline)) {
+          double* h = wxi + (static_cast<std::size_t>(w) * n + i) * 3;
+          const double vr[3] = {vxi, vyi, vzi - vwall_z};
+          const double cri = ri - 0.5 * delta;
+          const double wr[3] = {cri * wxi_, cri * wyi, cri * wzi};
+          double f[3], tq[3];
+          DampingPrefactors dp = dp_pw;
+          if constexpr (!Mono) dp = damping_prefactors(pw, mi);
+          hertz_contact<TM>(pw, spec, delta, ri, dp, en, vr, wr, dth, h, f, tq);
+          fxi += f[0]; fyi += f[1]; fzi += f[2];
+          if constexpr (kHist) {
+            txi -= cri * tq[0]; tyi -= cri * tq[1]; tzi -= cri * tq[2];
+          }
+          if (w == kWallLid) lidf -= f[2];
+          maxov = std::max(maxov, delta);
+          flags |= static_cast<uint8_t>(1u << w);
+        };
+        {
+          const double delta = ri - (zi_ - a.zb);
+          if (delta > 0.0) {
+            const double en[3] = {0, 0, 1};
+            wall(kWallBottom, delta, en, a.vb);
+          } else {
+            forget(kWallBottom);
           }
         }
-        if (!hit) forget(kWallCylinder);
-      }
-      if (a.lid_on) {
-        const double delta = ri - (a.zl - zi_);
-        if (delta > 0.0) {
-          const double en[3] = {0, 0, -1};
-          touch(kWallLid, delta, en, a.vl);
-        } else {
-          forget(kWallLid);
+        {
+          const double rho2 = xi_ * xi_ + yi_ * yi_;
+          bool hit = false;
+          if (!(rho2 < (a.R - ri) * (a.R - ri))) {  // near the wall only: no sqrt otherwise
+            const double rho = std::sqrt(rho2);
+            const double delta = ri - (a.R - rho);
+            if (delta > 0.0 && rho > 0.0) {
+              const double en[3] = {-xi_ / rho, -yi_ / rho, 0};
+              wall(kWallCylinder, delta, en, 0.0);
+              hit = true;
+            }
+          }
+          if (!hit) forget(kWallCylinder);
+        }
+        if (a.lid_on) {
+          const double delta = ri - (a.zl - zi_);
+          if (delta > 0.0) {
+            const double en[3] = {0, 0, -1};
+            wall(kWallLid, delta, en, a.vl);
+          } else {
+            forget(kWallLid);
+          }
+        } else if constexpr (kHist) {
+          flags |= wtouch[i] & (1u << kWallLid);  // no lid: its history is left as it is
+        }
+        if constexpr (kHist) wtouch[i] = flags;
+        if (flags) {
+          double* bi = buf + kBuf * i;
+          bi[0] += fxi; bi[1] += fyi; bi[2] += fzi;
+          if constexpr (kHist) {
+            bi[3] += txi; bi[4] += tyi; bi[5] += tzi;
+          }
         }
       }
     }
-    double* bi = buf + kBuf * i;
-    bi[0] += fxi; bi[1] += fyi; bi[2] += fzi;
-    bi[3] += txi; bi[4] += tyi; bi[5] += tzi;
   }
   acc.lidf = lidf;
   acc.maxov = maxov;
@@ -261,20 +619,40 @@ void DemSystem::compute_forces_impl(double dth) {
   const std::size_t n = p_.size();
   const int nt = params_.threads;
   if (tbuf_.size() != static_cast<std::size_t>(nt)) tbuf_.assign(nt, {});
+  if (tscratch_.size() != static_cast<std::size_t>(nt)) tscratch_.assign(nt, {});
   tlid_.assign(nt, 0.0);
   tmax_.assign(nt, 0.0);
   tcontacts_.assign(nt, 0);
-  rec_.resize(kRec * n);
+  const bool pack = !rec_fresh_ || rec_.size() != rec_doubles(n);
+  rec_.resize(rec_doubles(n));
+  // The per-thread buffers are all zero between evaluations: the reduction clears what it read.
+  for (auto& b : tbuf_)
+    if (b.size() != kBuf * n) b.assign(kBuf * n, 0.0);
+  constexpr bool kRot = TM == TangentialModel::history;
+  if (!kRot && pack) {
+    // Frictionless: torques stay exactly zero (the loops below neither write nor read them).
+    std::fill(p_.tx.begin(), p_.tx.end(), 0.0);
+    std::fill(p_.ty.begin(), p_.ty.end(), 0.0);
+    std::fill(p_.tz.begin(), p_.tz.end(), 0.0);
+  }
   KernelArgs ka;
-  ka.rec = rec_.data();
+  ka.rp = rec_p(rec_);
+  ka.rv = rec_v(rec_, n);
   ka.start = list_.start().data();
   ka.nbr = list_.neighbours().data();
+  if (row_.size() != list_.pairs() || (TM == TangentialModel::history && touch_.size() != list_.pairs()))
+    refresh_list_state();
+  ka.row = row_.data();
+  ka.touch = touch_.data();
+  if (TM == TangentialModel::history && wtouch_.size() != n) refresh_list_state();
+  ka.wtouch = wtouch_.data();
   ka.pxi = hist_.pair_xi.data();
   ka.wxi = hist_.wall_xi.data();
   ka.n = n;
   ka.spec = params_.model;
   ka.pp = pp_;
   ka.pw = pw_;
+  ka.bpp = batch::batch_coefficients(pp_, params_.model);
   // Monodisperse: R*, m* and the damping prefactors are the same for every pair.
   ka.reff_pp = n ? 0.5 * p_.radius[0] : 0.0;
   ka.dp_pp = damping_prefactors(pp_, n ? 0.5 * p_.mass[0] : 0.0);
@@ -289,28 +667,39 @@ void DemSystem::compute_forces_impl(double dth) {
   ka.vl = walls_.lid.v;
   const double g = params_.gravity, visc = params_.viscous;
   const bool kick = final_kick_;
+  const bool fuse = kick && fuse_next_;
+  tmoved_.assign(nt, 0.0);
+  // The fused first half of the next step writes the records' moving part when their radius and
+  // mass fields are valid (true after this evaluation's packing pass).
+  const bool write_rec = fuse && (pack || rec_static_ok_);
+  const std::vector<double>& reference = list_.reference_mut();
+  const bool check = reference.size() == 3 * n;
+  const double* ref = reference.data();
+  const bool rot = kRot;
+  const double dt = params_.dt;
   const double dtf = 0.5 * params_.dt;
-  double* rec = rec_.data();
+  double* recp = rec_p(rec_);
+  double* recv = rec_v(rec_, n);
+  const double m0 = n ? p_.mass[0] : 0.0, im0 = n ? p_.inv_mass[0] : 0.0, ii0 = n ? p_.inv_inertia[0] : 0.0;
 
 #pragma omp parallel num_threads(nt) if (nt > 1)
   {
     const int t = omp_get_thread_num();
     const int tn = omp_get_num_threads();
     std::vector<double>& buf = tbuf_[t];
-    buf.resize(kBuf * n);
-    if (n) std::memset(buf.data(), 0, kBuf * n * sizeof(double));  // all-zero bits == 0.0
-    {
+    if (pack) {
       const double* x = p_.x.data(); const double* y = p_.y.data(); const double* z = p_.z.data();
       const double* vx = p_.vx.data(); const double* vy = p_.vy.data(); const double* vz = p_.vz.data();
       const double* wx = p_.wx.data(); const double* wy = p_.wy.data(); const double* wz = p_.wz.data();
       const double* rad = p_.radius.data(); const double* mass = p_.mass.data();
 #pragma omp for schedule(static)
       for (long li = 0; li < static_cast<long>(n); ++li) {
-        double* q = rec + kRec * static_cast<std::size_t>(li);
+        double* q = recp + kRecP * static_cast<std::size_t>(li);
         q[0] = x[li]; q[1] = y[li]; q[2] = z[li]; q[3] = rad[li];
-        q[4] = vx[li]; q[5] = vy[li]; q[6] = vz[li];
-        q[7] = wx[li]; q[8] = wy[li]; q[9] = wz[li];
-        q[10] = mass[li]; q[11] = 0.0;
+        double* u = recv + kRecV * static_cast<std::size_t>(li);
+        u[0] = vx[li]; u[1] = vy[li]; u[2] = vz[li];
+        u[3] = wx[li]; u[4] = wy[li]; u[5] = wz[li];
+        u[6] = mass[li]; u[7] = 0.0;
       }
     }
     // Same static row partition as `omp for schedule(static)` (contiguous blocks in thread order).
@@ -319,39 +708,161 @@ void DemSystem::compute_forces_impl(double dth) {
     const std::size_t begin = ut * chunk + std::min(ut, extra);
     const std::size_t end = begin + chunk + (ut < extra ? 1 : 0);
     KernelAcc acc;
-    force_rows<TM, Mono>(ka, begin, end, buf.data(), acc);
+    force_rows<TM, Mono>(ka, begin, end, buf.data(), acc, tscratch_[t]);
     tlid_[t] = acc.lidf;
     tmax_[t] = acc.maxov;
     tcontacts_[t] = acc.contacts;
 #pragma omp barrier
-    // Reduction in thread order (deterministic), plus gravity and the settling damping.
+    // Reduction in thread order (deterministic), plus gravity and the settling damping; each
+    // buffer entry is cleared once read.
     double* Fx = p_.fx.data(); double* Fy = p_.fy.data(); double* Fz = p_.fz.data();
     double* Tx = p_.tx.data(); double* Ty = p_.ty.data(); double* Tz = p_.tz.data();
     const double* mass = p_.mass.data();
     const double* inv_mass = p_.inv_mass.data(); const double* inv_inertia = p_.inv_inertia.data();
     double* vxm = p_.vx.data(); double* vym = p_.vy.data(); double* vzm = p_.vz.data();
     double* wxm = p_.wx.data(); double* wym = p_.wy.data(); double* wzm = p_.wz.data();
-#pragma omp for schedule(static)
-    for (long li = 0; li < static_cast<long>(n); ++li) {
-      const std::size_t i = static_cast<std::size_t>(li);
+    constexpr int kComp = kRot ? 6 : 3;
+    double* X = p_.x.data(); double* Y = p_.y.data(); double* Z = p_.z.data();
+    double moved2 = 0.0;
+    // Rows of this thread in the loop below: the same static partition.
+#if GX_SIM_HAVE_D2
+    // The usual case of a run (kick, fused next half step, list check, records, one or two
+    // threads, monodisperse) two particles per instruction: the same operations as the scalar
+    // loop below, lane by lane.
+    std::size_t i_from = begin;
+    if (Mono && kick && fuse && check && write_rec && nt <= 2) {
+      using batch::D2;
+      const double* b0p = tbuf_[0].data();
+      const double* b1p = nt == 2 ? tbuf_[1].data() : nullptr;
+      const D2 zero2 = _mm_setzero_pd();
+      const D2 vm = batch::splat<D2>(visc * m0), mg = batch::splat<D2>(m0 * g);
+      const D2 a2 = batch::splat<D2>(dtf * im0), bb2 = batch::splat<D2>(dtf * ii0), dt2 = batch::splat<D2>(dt);
+      __m128d mv = _mm_setzero_pd();
+      // Components c of particles i, i + 1 of an AoS buffer with stride 6.
+      auto comp = [](const double* b, std::size_t i, int c) {
+        return D2(_mm_unpacklo_pd(_mm_load_sd(b + kBuf * i + c), _mm_load_sd(b + kBuf * (i + 1) + c)));
+      };
+      for (; i_from + 2 <= end; i_from += 2) {
+        const std::size_t i = i_from;
+        D2 s2[6];
+        for (int c = 0; c < kComp; ++c) {
+          s2[c] = zero2 + comp(b0p, i, c);
+          if (b1p) s2[c] = s2[c] + comp(b1p, i, c);
+        }
+        for (int u = 0; u < nt; ++u) {
+          double* b = tbuf_[u].data() + kBuf * i;
+          for (int c = 0; c < 12; ++c) b[c] = 0.0;
+        }
+        D2 vx = _mm_loadu_pd(vxm + i), vy = _mm_loadu_pd(vym + i), vz = _mm_loadu_pd(vzm + i);
+        const D2 fx = s2[0] - vm * vx, fy = s2[1] - vm * vy, fz = s2[2] - vm * vz - mg;
+        _mm_storeu_pd(Fx + i, fx.v); _mm_storeu_pd(Fy + i, fy.v); _mm_storeu_pd(Fz + i, fz.v);
+        vx = vx + a2 * fx; vy = vy + a2 * fy; vz = vz + a2 * fz;
+        vx = vx + a2 * fx; vy = vy + a2 * fy; vz = vz + a2 * fz;
+        const D2 x = D2(_mm_loadu_pd(X + i)) + dt2 * vx, y = D2(_mm_loadu_pd(Y + i)) + dt2 * vy,
+                 z = D2(_mm_loadu_pd(Z + i)) + dt2 * vz;
+        _mm_storeu_pd(X + i, x.v); _mm_storeu_pd(Y + i, y.v); _mm_storeu_pd(Z + i, z.v);
+        _mm_storeu_pd(vxm + i, vx.v); _mm_storeu_pd(vym + i, vy.v); _mm_storeu_pd(vzm + i, vz.v);
+        D2 wx = zero2, wy = zero2, wz = zero2;
+        if constexpr (kRot) {
+          const D2 tx = s2[3], ty = s2[4], tz = s2[5];
+          _mm_storeu_pd(Tx + i, tx.v); _mm_storeu_pd(Ty + i, ty.v); _mm_storeu_pd(Tz + i, tz.v);
+          wx = D2(_mm_loadu_pd(wxm + i)) + bb2 * tx;
+          wy = D2(_mm_loadu_pd(wym + i)) + bb2 * ty;
+          wz = D2(_mm_loadu_pd(wzm + i)) + bb2 * tz;
+          wx = wx + bb2 * tx; wy = wy + bb2 * ty; wz = wz + bb2 * tz;
+          _mm_storeu_pd(wxm + i, wx.v); _mm_storeu_pd(wym + i, wy.v); _mm_storeu_pd(wzm + i, wz.v);
+        }
+        const double* r = ref + 3 * i;  // x0 y0 z0 x1 y1 z1
+        const __m128d r01 = _mm_loadu_pd(r), r23 = _mm_loadu_pd(r + 2), r45 = _mm_loadu_pd(r + 4);
+        const D2 dx = x - D2(_mm_shuffle_pd(r01, r23, 2)), dy = y - D2(_mm_shuffle_pd(r01, r45, 1)),
+                 dz = z - D2(_mm_shuffle_pd(r23, r45, 2));
+        const D2 d2 = dx * dx + dy * dy + dz * dz;
+        mv = _mm_max_pd(d2.v, mv);  // NaN-safe as std::max(moved2, d2): keeps moved2
+        double* q0 = recp + kRecP * i;
+        double* q1 = q0 + kRecP;
+        _mm_store_pd(q0, _mm_unpacklo_pd(x.v, y.v)); _mm_store_pd(q1, _mm_unpackhi_pd(x.v, y.v));
+        _mm_storel_pd(q0 + 2, z.v); _mm_storeh_pd(q1 + 2, z.v);
+        double* u0 = recv + kRecV * i;
+        double* u1 = u0 + kRecV;
+        _mm_store_pd(u0, _mm_unpacklo_pd(vx.v, vy.v)); _mm_store_pd(u1, _mm_unpackhi_pd(vx.v, vy.v));
+        if constexpr (kRot) {
+          _mm_store_pd(u0 + 2, _mm_unpacklo_pd(vz.v, wx.v)); _mm_store_pd(u1 + 2, _mm_unpackhi_pd(vz.v, wx.v));
+          _mm_store_pd(u0 + 4, _mm_unpacklo_pd(wy.v, wz.v)); _mm_store_pd(u1 + 4, _mm_unpackhi_pd(wy.v, wz.v));
+        } else {
+          _mm_storel_pd(u0 + 2, vz.v); _mm_storeh_pd(u1 + 2, vz.v);
+        }
+      }
+      double mvs[2];
+      _mm_storeu_pd(mvs, mv);
+      moved2 = std::max(moved2, mvs[0]);
+      moved2 = std::max(moved2, mvs[1]);
+    }
+#else
+    std::size_t i_from = begin;
+#endif
+    for (std::size_t i = i_from; i < end; ++i) {
+      // Each value is loaded and stored once (the arrays may alias as far as the compiler knows).
       double s[6] = {0, 0, 0, 0, 0, 0};
       for (int u = 0; u < nt; ++u) {
-        const double* b = tbuf_[u].data() + kBuf * i;
-        for (int c = 0; c < 6; ++c) s[c] += b[c];
+        double* b = tbuf_[u].data() + kBuf * i;
+        for (int c = 0; c < kComp; ++c) {
+          s[c] += b[c];
+          b[c] = 0.0;
+        }
       }
-      const double m = mass[i];
-      Fx[i] = s[0] - visc * m * vxm[i];
-      Fy[i] = s[1] - visc * m * vym[i];
-      Fz[i] = s[2] - visc * m * vzm[i] - m * g;
-      Tx[i] = s[3]; Ty[i] = s[4]; Tz[i] = s[5];
+      const double m = Mono ? m0 : mass[i];
+      double vx = vxm[i], vy = vym[i], vz = vzm[i];
+      const double fx = s[0] - visc * m * vx;
+      const double fy = s[1] - visc * m * vy;
+      const double fz = s[2] - visc * m * vz - m * g;
+      Fx[i] = fx; Fy[i] = fy; Fz[i] = fz;
+      const double tx = s[3], ty = s[4], tz = s[5];
+      if constexpr (kRot) {
+        Tx[i] = tx; Ty[i] = ty; Tz[i] = tz;
+      }
       if (kick) {
         // Second half of velocity Verlet (integrator.hpp), fused here to save a pass.
-        const double a = dtf * inv_mass[i], b = dtf * inv_inertia[i];
-        vxm[i] += a * Fx[i]; vym[i] += a * Fy[i]; vzm[i] += a * Fz[i];
-        wxm[i] += b * Tx[i]; wym[i] += b * Ty[i]; wzm[i] += b * Tz[i];
+        const double a = dtf * (Mono ? im0 : inv_mass[i]);
+        vx += a * fx; vy += a * fy; vz += a * fz;
+        double wx = 0, wy = 0, wz = 0, b = 0;
+        if constexpr (kRot) {
+          b = dtf * (Mono ? ii0 : inv_inertia[i]);
+          wx = wxm[i] + b * tx; wy = wym[i] + b * ty; wz = wzm[i] + b * tz;
+        }
+        if (fuse) {
+          // First half of the next step (integrate_first_half), with the same a, b, F, T.
+          vx += a * fx; vy += a * fy; vz += a * fz;
+          const double x = X[i] + dt * vx, y = Y[i] + dt * vy, z = Z[i] + dt * vz;
+          X[i] = x; Y[i] = y; Z[i] = z;
+          if constexpr (kRot) {
+            wx += b * tx; wy += b * ty; wz += b * tz;
+          }
+          if (check) {
+            const double dx = x - ref[3 * i], dy = y - ref[3 * i + 1], dz = z - ref[3 * i + 2];
+            moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
+          }
+          if (write_rec) {
+            double* q = recp + kRecP * i;
+            q[0] = x; q[1] = y; q[2] = z;
+            double* u = recv + kRecV * i;
+            u[0] = vx; u[1] = vy; u[2] = vz;
+            if constexpr (kRot) {
+              u[3] = wx; u[4] = wy; u[5] = wz;
+            }
+          }
+        }
+        vxm[i] = vx; vym[i] = vy; vzm[i] = vz;
+        if constexpr (kRot) {
+          wxm[i] = wx; wym[i] = wy; wzm[i] = wz;
+        }
       }
     }
+    tmoved_[t] = moved2;
   }
+  if (pack) rec_static_ok_ = true;
+  rec_fresh_ = write_rec;
+  next_moved2_ = 0.0;
+  for (int u = 0; u < nt; ++u) next_moved2_ = std::max(next_moved2_, tmoved_[u]);
   double lf = 0.0;
   stats_.max_overlap = 0.0;
   stats_.contacts = 0;

@@ -27,6 +27,11 @@ struct SystemParams {
   bool walls_enabled = true;
 };
 
+// Per-thread candidate contacts of one block of rows (dem_system.cpp).
+struct ContactScratch {
+  std::vector<uint32_t> ci, cj, ck;
+};
+
 struct ForceStats {
   double max_overlap = 0.0;  // largest overlap of the last force evaluation (m)
   std::size_t contacts = 0;  // sphere-sphere contacts of the last force evaluation
@@ -49,6 +54,9 @@ class DemSystem {
     list_.set_skin(s);
   }
   void set_threads(int t);
+  // Recomputes what the force loop derives from the list and the pair history (the row of each
+  // pair, the touch flags); after the list or the history was replaced from outside (checkpoint).
+  void refresh_list_state();
 
   double time() const { return time_; }
   long long step_count() const { return step_; }
@@ -61,9 +69,8 @@ class DemSystem {
   void update_uniformity();
   // Advances by one time step.
   void step();
-  void run(long long steps) {
-    for (long long s = 0; s < steps; ++s) step();
-  }
+  // Advances by `steps` time steps (same bits as calling step() that often).
+  void run(long long steps);
   // Forces for the current state; advance_history = false leaves the tangential history unchanged.
   void compute_forces(bool advance_history);
 
@@ -79,6 +86,7 @@ class DemSystem {
   template <TangentialModel TM, bool Mono>
   void compute_forces_impl(double dt_history);
   void rebuild();
+  double integrate_first_half();
 
   SystemParams params_;
   Walls walls_;
@@ -92,8 +100,17 @@ class DemSystem {
   std::vector<double> tlid_, tmax_;
   std::vector<double> rec_;  // packed per-particle state of the force loop (dem_system.cpp)
   std::vector<std::size_t> tcontacts_;
+  std::vector<uint32_t> row_;    // row (i) of each half-list pair
+  std::vector<uint8_t> touch_;   // pair in contact at the last force evaluation (history may be != 0)
+  std::vector<uint8_t> wtouch_;  // per particle, bit w: wall w's history may be != 0
+  std::vector<ContactScratch> tscratch_;
   ForceStats stats_;
   bool final_kick_ = false;
+  bool fuse_next_ = false;      // compute_forces also does the first half of the next step
+  double next_moved2_ = 0.0;    // its largest squared displacement since the last build
+  std::vector<double> tmoved_;
+  bool rec_static_ok_ = false;  // rec_'s radius and mass fields match the particles
+  bool rec_fresh_ = false;      // rec_ matches the particles entirely (set by integrate_first_half)
   bool mono_ = false;  // all radii and masses equal (set by initialise)
 };
 

@@ -110,7 +110,7 @@ void write_liggghts_deck(const std::string& dir, const Config& config, const Run
   if (s.lid) {
     o << "compute ztop all reduce max z\nvariable ztop equal c_ztop+" << r << "\nthermo_style custom step atoms ke c_ztop\nrun 0\n";
     o << "# lid: servo wall pushing down with the lid weight (" << s.lid_mass * s.system.gravity << " N = "
-      << s.lid_pressure << " Pa)\n";
+      << s.lid_pressure << " Pa). WARNING: it over-compresses the bed and stalls ordering (README.demsim)\n";
     o << "fix lid all mesh/surface/stress/servo file meshes/lid.stl type 1 move 0. 0. ${ztop} com 0. 0. ${ztop} ctrlPV force "
       << "axis 0. 0. 1. target_val " << -s.lid_mass * s.system.gravity << " vel_max " << 4 * s.amplitude * 2 * kPi * s.frequency
       << " kp 5.\n";
@@ -132,6 +132,10 @@ void write_liggghts_deck(const std::string& dir, const Config& config, const Run
      << "- lid: LIGGGHTS has no free rigid plate; a servo wall (fix mesh/surface/stress/servo) holds the lid weight\n"
      << "  as target force (" << s.lid_mass * s.system.gravity << " N) with vel_max " << 4 * s.amplitude * 2 * kPi * s.frequency
      << " m/s; it has no inertia.\n"
+     << "  Measured (bench/f6_rise_vs_liggghts.sh, D30, 63 MPa, mu 0, 2026-12-14): this servo presses the top layer\n"
+     << "  flat and freezes the bed (F6 0.147 -> 0.154 over 50 periods, while demsim's free 3 Pa lid lets it rise to\n"
+     << "  0.31 in 60 periods). To compare the two engines, run both without the lid (demsim --set lid.enabled=false,\n"
+     << "  and here delete the fix lid / two-mesh walls lines): then F6(t) agrees within the run-to-run spread.\n"
      << "- settling runs a fixed " << settle_time << " s and relaxation " << std::min(s.relax_max_time, 0.2)
      << " s instead of a kinetic-energy test.\n"
      << "- insertion: the column is 25 % taller (fix insert/pack fails at demsim's density); LIGGGHTS' random numbers: statistically, not individually, the same packing.\n"
