@@ -3,7 +3,8 @@
 # on the same random dense packings (made by LAMMPS itself), in the same run.
 # Usage: bench/orientorder_vs_lammps.sh [BUILD_DIR] [N ...]   (default N: 10000 100000 1000000)
 # Prints one table row per N: LAMMPS compute seconds (run with the compute minus the same run
-# without it), granxtal metric seconds (full set: Q4 Q6 W4 W6 S6 f6 class region GT), ratio,
+# without it), granxtal metric seconds (full set: Q4 Q6 W4 W6 S6 f6 class region GT, the packing
+# with velocities so that GT is computed), ratio,
 # peak RSS of both, and the largest per-particle difference of Q4/Q6/W4/W6.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -29,6 +30,19 @@ lmp_run() {  # ranks withcompute -> "wall_s rss_kib" (rss: of rank 0's process t
 printf "%-9s %-8s %-12s %-12s %-8s %-12s %-12s %-10s\n" N threads lammps_s granxtal_s ratio lammps_MiB gx_MiB max_diff
 for N in "${sizes[@]}"; do
   [ -f pack_$N.dump ] || lmp -in gen.in -var N "$N" -log none -screen none
+  # Our full set includes the granular temperature (eq 12), which needs velocities: the same dump
+  # with Gaussian velocities (fixed seed) appended; LAMMPS reads positions only either way.
+  [ -f packv_$N.dump ] || $PY - "$N" <<'PYEOF'
+import sys, numpy as np
+N = sys.argv[1]
+lines = open(f"pack_{N}.dump").read().splitlines()
+h = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
+rows = lines[h + 1:]
+v = np.random.default_rng(12).normal(size=(len(rows), 3))
+with open(f"packv_{N}.dump", "w") as o:
+    o.write("\n".join(lines[:h]) + "\n" + lines[h] + " vx vy vz\n")
+    o.write("\n".join(f"{r} {a:.6g} {b:.6g} {c:.6g}" for r, (a, b, c) in zip(rows, v)) + "\n")
+PYEOF
   for th in 1 2; do
     lmp_times=(); lmp_mib=0
     for r in $(seq "$repeat"); do
@@ -39,7 +53,7 @@ for N in "${sizes[@]}"; do
     lmp_s=$(printf "%s\n" "${lmp_times[@]}" | best)
     gx_times=()
     for r in $(seq "$repeat"); do
-      out=$( { OMP_NUM_THREADS=$th /usr/bin/time -f "RSS %M" "$build/bin/analyze" pack_$N.dump --radius 0.5 --no-voronoi \
+      out=$( { OMP_NUM_THREADS=$th /usr/bin/time -f "RSS %M" "$build/bin/analyze" packv_$N.dump --radius 0.5 --no-voronoi \
                --timing -q --csv gx_$N.csv; } 2>&1 )
       gx_times+=("$(echo "$out" | sed -n 's/.*metrics \([0-9.]*\) s.*/\1/p')")
       gx_mib=$(( $(echo "$out" | sed -n 's/^RSS \([0-9]*\)/\1/p') / 1024 ))

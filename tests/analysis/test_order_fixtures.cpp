@@ -106,6 +106,17 @@ TEST_P(OrderFixture, PerParticleValuesMatchReference) {
     ASSERT_EQ(res.gt[i], gt13.gt()[i]);
   }
   EXPECT_NEAR(res.F6, oi.F6(), 1e-15);
+  EXPECT_TRUE(res.neighbours.empty());  // not stored unless asked for
+
+  // store_neighbours: the facade's neighbour ids (input numbering) are the NeighbourList's.
+  gx::ana::OrderOptions with_ids;
+  with_ids.store_neighbours = true;
+  gx::ana::OrderAnalysis ob(with_ids);
+  ob.compute(p);
+  ASSERT_EQ(ob.result().neighbours.size(), 12 * p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (int t = 0; t < 12; ++t) ASSERT_EQ(ob.result().neighbours[12 * i + t], nl.neighbours(i)[t]) << name << " " << i;
+  EXPECT_EQ(ob.result().q6, res.q6);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllFixtures, OrderFixture, ::testing::ValuesIn(kFixtures));

@@ -14,31 +14,61 @@ void GranularTemperature::compute(const NeighbourList& nl, const Vec3List& v) {
   if (v.size() != n)
     throw InputError("", "granular temperature: " + std::to_string(v.size()) + " velocities for " +
                              std::to_string(n) + " particles");
-  for (std::size_t i = 0; i < n; ++i)
-    if (!v[i].allFinite()) throw InputError("", "particle index " + std::to_string(i) + " has a non-finite velocity");
+  // Finiteness checked in parallel; the (rare) error path finds the first bad index serially.
+  bool all_finite = true;
+#pragma omp parallel for schedule(static) reduction(&& : all_finite)
+  for (std::size_t i = 0; i < n; ++i) all_finite = all_finite && v[i].allFinite();
+  if (!all_finite)
+    for (std::size_t i = 0; i < n; ++i)
+      if (!v[i].allFinite()) throw InputError("", "particle index " + std::to_string(i) + " has a non-finite velocity");
   const int k = nl.k();
   const int ne = k + (include_self_ ? 1 : 0);
-  gt_.assign(n, 0.0);
-  for (auto& a : axis_) a.assign(n, 0.0);
+  // Sized concurrently: four serial zero-fills of N doubles would be a serial phase.
+#pragma omp parallel sections
+  {
+#pragma omp section
+    gt_.resize(n);
+#pragma omp section
+    axis_[0].resize(n);
+#pragma omp section
+    axis_[1].resize(n);
+#pragma omp section
+    axis_[2].resize(n);
+  }
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const int32_t* nb = nl.neighbours(i);
-    double g[3];
-    for (int a = 0; a < 3; ++a) {
-      // Two-pass variance (mean first): no cancellation for large mean velocities.
-      double mean = include_self_ ? v[i][a] : 0.0;
-      for (int t = 0; t < k; ++t) mean += v[nb[t]][a];
-      mean /= ne;
-      double var = 0;
-      if (include_self_) var = (v[i][a] - mean) * (v[i][a] - mean);
-      for (int t = 0; t < k; ++t) {
-        const double d = v[nb[t]][a] - mean;
-        var += d * d;
-      }
-      g[a] = var / ne;
-      axis_[a][i] = g[a];
+    // Two-pass variance (mean first): no cancellation for large mean velocities. The three axes
+    // share each pass (one read of every neighbour's velocity per pass); per axis the operations
+    // and their order are those of the scalar formula, so the values do not depend on this layout.
+    double m0 = include_self_ ? v[i][0] : 0.0, m1 = include_self_ ? v[i][1] : 0.0, m2 = include_self_ ? v[i][2] : 0.0;
+    for (int t = 0; t < k; ++t) {
+      const Vec3& u = v[nb[t]];
+      m0 += u[0];
+      m1 += u[1];
+      m2 += u[2];
     }
-    gt_[i] = (g[0] + g[1] + g[2]) / 3.0;
+    m0 /= ne;
+    m1 /= ne;
+    m2 /= ne;
+    double s0 = 0, s1 = 0, s2 = 0;
+    if (include_self_) {
+      s0 = (v[i][0] - m0) * (v[i][0] - m0);
+      s1 = (v[i][1] - m1) * (v[i][1] - m1);
+      s2 = (v[i][2] - m2) * (v[i][2] - m2);
+    }
+    for (int t = 0; t < k; ++t) {
+      const Vec3& u = v[nb[t]];
+      const double d0 = u[0] - m0, d1 = u[1] - m1, d2 = u[2] - m2;
+      s0 += d0 * d0;
+      s1 += d1 * d1;
+      s2 += d2 * d2;
+    }
+    const double g0 = s0 / ne, g1 = s1 / ne, g2 = s2 / ne;
+    axis_[0][i] = g0;
+    axis_[1][i] = g1;
+    axis_[2][i] = g2;
+    gt_[i] = (g0 + g1 + g2) / 3.0;
   }
 }
 

@@ -138,11 +138,36 @@ void OrderAnalysis::compute(const Packing& p) {
   const std::vector<double>&q4 = st.Ql(4), &q6 = st.Ql(6), &w4 = st.Wl_hat(4), &w6 = st.Wl_hat(6);
   const std::vector<double>&s6 = oi.s6(), &f6 = oi.f6();
   const std::vector<int32_t>& conn = oi.connections();
+  // Granular temperature in spatial order (eq 12); goes back to input order with the records.
+  const bool with_gt = options_.compute_gt && p.has_velocity();
+  GranularTemperature gt(options_.gt_include_self);
+  if (with_gt) {
+    // Checked here in input order, so that the message names the input index (parallel test;
+    // the rare error path finds the first bad index serially).
+    bool all_finite = true;
+#pragma omp parallel for schedule(static) reduction(&& : all_finite)
+    for (std::size_t i = 0; i < n; ++i) all_finite = all_finite && p.velocity[i].allFinite();
+    if (!all_finite)
+      for (std::size_t i = 0; i < n; ++i)
+        if (!p.velocity[i].allFinite())
+          throw InputError(file, "particle index " + std::to_string(i) + " has a non-finite velocity");
+    Vec3List svel(n);
+#pragma omp parallel for schedule(static)
+    for (std::size_t a = 0; a < n; ++a) {
+      if (a + 16 < n) __builtin_prefetch(&p.velocity[order[a + 16]]);  // random reads: hide the latency
+      svel[a] = p.velocity[order[a]];
+    }
+    try {
+      gt.compute(nl, svel);
+    } catch (const InputError& e) {
+      throw InputError(file, e.problem());
+    }
+  }
   // Output arrays zero-filled concurrently (a serial fill of ~110 MB would be a serial phase).
 #pragma omp parallel sections
   {
 #pragma omp section
-    r.neighbours.resize(n * static_cast<std::size_t>(k));
+    if (options_.store_neighbours) r.neighbours.resize(n * static_cast<std::size_t>(k));
 #pragma omp section
     r.q4.resize(n);
 #pragma omp section
@@ -163,15 +188,20 @@ void OrderAnalysis::compute(const Packing& p) {
     r.fig6_class.resize(n);
 #pragma omp section
     r.included.resize(n);
+#pragma omp section
+    if (with_gt) r.gt.resize(n);
   }
   // Back to input order, with the classes; and the region statistics. Pass 1 in spatial order
   // (sequential; neighbours local): classes, statistics, and one 64-byte record per particle.
   // Pass 2 in input order: one record read per particle, sequential writes. (Scattering nine
   // arrays row by row costs a cache miss per array and particle.)
   struct alignas(64) Rec {
-    double q4, q6, w4, w6, s6, f6;
-    int32_t conn, cls, fig6, pad;
+    double q4, q6, w4, w6, s6, f6, gt;
+    int32_t conn;
+    int8_t cls, fig6, pad0, pad1;
   };
+  static_assert(sizeof(Rec) == 64, "one cache line per particle");
+  const double* gts = with_gt ? gt.gt().data() : nullptr;
   TempVector<Rec> rec(n);
   TempVector<int32_t> rank(n), sregion(n);
 #pragma omp parallel for schedule(static)
@@ -199,9 +229,10 @@ void OrderAnalysis::compute(const Packing& p) {
     e.s6 = s6[a];
     e.f6 = f6[a];
     e.conn = conn[a];
-    e.cls = classify_structure(q6[a], w4[a], w6[a]);
-    e.fig6 = fig6_class(q6[a], w4[a]);
-    e.pad = 0;
+    e.gt = gts ? gts[a] : 0.0;
+    e.cls = static_cast<int8_t>(classify_structure(q6[a], w4[a], w6[a]));
+    e.fig6 = static_cast<int8_t>(fig6_class(q6[a], w4[a]));
+    e.pad0 = e.pad1 = 0;
     if (flagged && (p.flags[order[a]] & kFlagCut)) continue;  // not included
     const int32_t* nb = nl.neighbours(a);
     bool all_core = true;
@@ -225,7 +256,7 @@ void OrderAnalysis::compute(const Packing& p) {
     if (i + 16 < n) {
       const std::size_t af = static_cast<std::size_t>(rank[i + 16]);
       __builtin_prefetch(&rec[af]);
-      __builtin_prefetch(nl.neighbours(af));
+      if (options_.store_neighbours) __builtin_prefetch(nl.neighbours(af));
     }
     const std::size_t a = static_cast<std::size_t>(rank[i]);
     const Rec& e = rec[a];
@@ -238,10 +269,13 @@ void OrderAnalysis::compute(const Packing& p) {
     r.connections[i] = e.conn;
     r.structure_class[i] = e.cls;
     r.fig6_class[i] = e.fig6;
+    if (gts) r.gt[i] = e.gt;
     r.included[i] = flagged && (p.flags[i] & kFlagCut) ? 0 : 1;
-    const int32_t* nb = nl.neighbours(a);
-    int32_t* out = r.neighbours.data() + i * k;
-    for (int t = 0; t < k; ++t) out[t] = order[nb[t]];
+    if (options_.store_neighbours) {
+      const int32_t* nb = nl.neighbours(a);
+      int32_t* out = r.neighbours.data() + i * k;
+      for (int t = 0; t < k; ++t) out[t] = order[nb[t]];
+    }
   }
   all = {s_all, c_all};
   cw = {s_cw, c_cw};
@@ -265,23 +299,7 @@ void OrderAnalysis::compute(const Packing& p) {
 
   const double nan = std::numeric_limits<double>::quiet_NaN();
   r.gt_mean = r.gt_highly_crystallised = r.gt_moderately_ordered = r.gt_liquid_like = nan;
-  if (options_.compute_gt && p.has_velocity()) {
-    GranularTemperature gt(options_.gt_include_self);
-    // Checked here in input order, so that the message names the input index.
-    for (std::size_t i = 0; i < n; ++i)
-      if (!p.velocity[i].allFinite())
-        throw InputError(file, "particle index " + std::to_string(i) + " has a non-finite velocity");
-    Vec3List svel(n);
-#pragma omp parallel for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) svel[a] = p.velocity[order[a]];
-    try {
-      gt.compute(nl, svel);
-    } catch (const InputError& e) {
-      throw InputError(file, e.problem());
-    }
-    r.gt.resize(n);
-#pragma omp parallel for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) r.gt[order[a]] = gt.gt()[a];
+  if (with_gt) {
     const auto g = gt_group_averages(r.gt, r.s6, r.connections, r.included, options_.liquid_min_connections, 10.0);
     r.gt_mean = g.all;
     r.gt_highly_crystallised = g.highly_crystallised;

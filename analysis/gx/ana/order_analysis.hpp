@@ -37,6 +37,7 @@ struct OrderOptions {
   bool gt_include_self = true;        // eq 12 ensemble {i} + N12(i) (n = 13); false: N12 alone
   bool compute_gt = true;             // ignored when the packing has no velocities
   int liquid_min_connections = 7;     // GT groups: fewer connected neighbours = liquid-like
+  bool store_neighbours = false;      // fill OrderResult::neighbours (48 bytes per particle; no tool needs it)
 };
 
 struct OrderResult {
@@ -45,7 +46,7 @@ struct OrderResult {
   std::vector<int32_t> fig6_class;                 // kClassDistortedHCP / kClassRupture / kClassOther
   std::vector<int32_t> region;                     // RegionBit mask
   std::vector<uint8_t> included;                   // 1: counts in statistics (not flagged cut)
-  std::vector<int32_t> neighbours;                 // N x k, sorted by (distance, index)
+  std::vector<int32_t> neighbours;                 // N x k, sorted by (distance, index); only with store_neighbours
   double F6 = 0, F6_cw = 0, F6_bw = 0, F6_core = 0, F6_top = 0;
   std::size_t n_included = 0, n_cw = 0, n_bw = 0, n_core = 0, n_top = 0, n_cw_and_bw = 0;
   // Added: interior = core particles whose k neighbours are all core (no wall/top layer in the
