@@ -140,6 +140,7 @@ void write_csv(const std::string& path, const gx::Packing& p, const gx::ana::Ord
 }  // namespace
 
 int main(int argc, char** argv) {
+  gx::reuse_freed_memory();  // metric phases reuse pages (cli_main.hpp)
   return gx::run_main("analyze", [&]() -> int {
     CLI::App app{"analyze: the seed paper's order metrics for any packing file (granxtal " + std::string(gx::version()) + ")"};
     std::string input, out_h5, csv, json_path, frame_spec, unit = "m", gt_ensemble = "self";

@@ -82,6 +82,7 @@ class TempDir {
 }  // namespace
 
 int main(int argc, char** argv) {
+  gx::reuse_freed_memory();  // metric phases reuse pages (cli_main.hpp)
   return gx::run_main("compare", [&]() -> int {
     CLI::App app{"Compare an XCT packing with a DEM trajectory at equal F6 (distances, figures, report)"};
     std::string exp_path, sim_path, out_dir, pick = "first", region = "none", palette = "default", length_unit = "m";

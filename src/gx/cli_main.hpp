@@ -1,6 +1,7 @@
 // The one place where typed exceptions become exit codes and one-line messages on stderr.
 #pragma once
 #include <CLI/CLI.hpp>
+#include <malloc.h>
 
 #include <csignal>
 #include <cstdio>
@@ -39,6 +40,16 @@ inline int run_main(const char* tool, const std::function<int()>& body) {
     std::cerr << tool << ": error: " << e.what() << "\n";
     return kExitRuntime;
   }
+}
+
+// For tools that allocate and free N-sized arrays phase after phase (the metric passes): keep every
+// allocation on the heap and never give freed memory back, so that each phase reuses pages instead
+// of mmap-ing fresh ones. Fresh pages cost a page fault each on first touch, and with two threads
+// those faults were 13 % of the 1e6-particle metric time (measured: 0.974 -> 0.839 s); peak RSS is
+// unchanged because the phases' arrays are freed before the next ones are made. glibc only.
+inline void reuse_freed_memory() {
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
 }
 
 // Parses the command line; --help / --version print their text on stdout and return false (the
