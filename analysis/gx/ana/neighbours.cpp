@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "gx/ana/temp_vector.hpp"
 #include "gx/errors.hpp"
 
 namespace gx::ana {
@@ -31,30 +32,6 @@ Periodicity Periodicity::of(const Container& c) {
 }
 
 namespace {
-
-// Allocator that leaves trivially constructible elements uninitialised (resize and the size
-// constructor do not zero): for large temporaries that a parallel loop fills completely, so that
-// the pages are first touched there, in parallel, instead of by a serial zero fill.
-template <class T>
-struct UninitAllocator : std::allocator<T> {
-  template <class U>
-  struct rebind {
-    using other = UninitAllocator<U>;
-  };
-  UninitAllocator() = default;
-  template <class U>
-  UninitAllocator(const UninitAllocator<U>&) noexcept {}
-  template <class U>
-  void construct(U* p) noexcept {
-    ::new (static_cast<void*>(p)) U;
-  }
-  template <class U, class... A>
-  void construct(U* p, A&&... a) {
-    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
-  }
-};
-template <class T>
-using TempVector = std::vector<T, UninitAllocator<T>>;
 
 // Lexicographic (squared distance, index) order: the tie rule of metrics.md.
 inline bool before(double d2a, int32_t ia, double d2b, int32_t ib) {

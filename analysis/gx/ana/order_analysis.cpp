@@ -14,6 +14,7 @@
 #include "gx/ana/regions.hpp"
 #include "gx/ana/steinhardt.hpp"
 #include "gx/ana/structure_class.hpp"
+#include "gx/ana/temp_vector.hpp"
 #include "gx/errors.hpp"
 
 namespace gx::ana {
@@ -24,29 +25,6 @@ OrderAnalysis::OrderAnalysis(OrderOptions options) : options_(options) {
 }
 
 namespace {
-// Allocator that leaves trivially constructible elements uninitialised (resize and the size
-// constructor do not zero): for large temporaries that a parallel loop fills completely, so that
-// the pages are first touched there, in parallel, instead of by a serial zero fill.
-template <class T>
-struct UninitAllocator : std::allocator<T> {
-  template <class U>
-  struct rebind {
-    using other = UninitAllocator<U>;
-  };
-  UninitAllocator() = default;
-  template <class U>
-  UninitAllocator(const UninitAllocator<U>&) noexcept {}
-  template <class U>
-  void construct(U* p) noexcept {
-    ::new (static_cast<void*>(p)) U;
-  }
-  template <class U, class... A>
-  void construct(U* p, A&&... a) {
-    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
-  }
-};
-template <class T>
-using TempVector = std::vector<T, UninitAllocator<T>>;
 
 // Coincident pairs (distance 0) by particle id: the input is rejected, naming them. nl is in
 // spatial order without distances (rows and ids are row numbers; order[row] = input index); the

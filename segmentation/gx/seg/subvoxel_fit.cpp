@@ -20,14 +20,16 @@ bool FitDomain::usable(double x, double y, double z) const {
   return true;
 }
 
-double blurred_ball(double d, double R, double sg, double* dd, double* dR, double* dsg) {
-  constexpr double kSqrt2 = 1.4142135623730951, kSqrtPi = 1.7724538509055159, kSqrt2Pi = 2.5066282746310002;
-  d = std::max(d, 1e-3);
-  const double a = (R - d) / (kSqrt2 * sg), b = (R + d) / (kSqrt2 * sg);
-  const double ea = std::exp(-a * a), eb = b < 9 ? std::exp(-b * b) : 0.0;
-  const double eb_erf = b < 6 ? std::erf(b) : 1.0;
+namespace {
+
+constexpr double kSqrt2 = 1.4142135623730951, kSqrtPi = 1.7724538509055159, kSqrt2Pi = 2.5066282746310002;
+
+// The profile and its derivatives from a = (R - d)/(sqrt2 sg), b = (R + d)/(sqrt2 sg),
+// erf(a) + erf(b) and exp(-a^2), exp(-b^2): shared by the exact and the tabulated evaluation.
+inline double blurred_ball_terms(double d, double sg, double a, double b, double erf_sum, double ea, double eb,
+                                 double* dd, double* dR, double* dsg) {
   const double T = sg / (kSqrt2Pi * d) * (ea - eb);
-  const double P = 0.5 * (std::erf(a) + eb_erf) - T;
+  const double P = 0.5 * erf_sum - T;
   if (dd) {
     const double dT = -T / d + (a * ea + b * eb) / (kSqrtPi * d);
     *dd = (eb - ea) / (kSqrt2Pi * sg) - dT;
@@ -39,6 +41,16 @@ double blurred_ball(double d, double R, double sg, double* dd, double* dR, doubl
     *dsg = first - dT;
   }
   return P;
+}
+
+}  // namespace
+
+double blurred_ball(double d, double R, double sg, double* dd, double* dR, double* dsg) {
+  d = std::max(d, 1e-3);
+  const double a = (R - d) / (kSqrt2 * sg), b = (R + d) / (kSqrt2 * sg);
+  const double ea = std::exp(-a * a), eb = b < 9 ? std::exp(-b * b) : 0.0;
+  const double eb_erf = b < 6 ? std::erf(b) : 1.0;
+  return blurred_ball_terms(d, sg, a, b, std::erf(a) + eb_erf, ea, eb, dd, dR, dsg);
 }
 
 namespace {
@@ -79,25 +91,12 @@ double blurred_ball_fast(double d, double R, double sg, double* dd, double* dR, 
   // Near the centre the T term is a difference of nearly equal exponentials divided by d: the
   // table's absolute error would be amplified by 1/d there, so the few voxels with d < 1 are exact.
   if (d < 1.0) return blurred_ball(d, R, sg, dd, dR, dsg);
-  constexpr double kSqrt2 = 1.4142135623730951, kSqrtPi = 1.7724538509055159, kSqrt2Pi = 2.5066282746310002;
   const ErfExpTable& t = erf_exp_table();
   const double a = (R - d) / (kSqrt2 * sg), b = (R + d) / (kSqrt2 * sg);
   double erfa, ea, erfb, eb;
   erf_exp(t, a, erfa, ea);
   erf_exp(t, b, erfb, eb);
-  const double T = sg / (kSqrt2Pi * d) * (ea - eb);
-  const double P = 0.5 * (erfa + erfb) - T;
-  if (dd) {
-    const double dT = -T / d + (a * ea + b * eb) / (kSqrtPi * d);
-    *dd = (eb - ea) / (kSqrt2Pi * sg) - dT;
-  }
-  if (dR) *dR = (ea + eb) / (kSqrt2Pi * sg) - (b * eb - a * ea) / (kSqrtPi * d);
-  if (dsg) {
-    const double first = -(a * ea + b * eb) / (kSqrtPi * sg);
-    const double dT = (ea - eb) / (kSqrt2Pi * d) + 2.0 / (kSqrt2Pi * d) * (a * a * ea - b * b * eb);
-    *dsg = first - dT;
-  }
-  return P;
+  return blurred_ball_terms(d, sg, a, b, erfa + erfb, ea, eb, dd, dR, dsg);
 }
 
 namespace {

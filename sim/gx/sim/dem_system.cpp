@@ -9,7 +9,6 @@
 
 #include "gx/errors.hpp"
 #include "gx/sim/contact_batch.hpp"
-#include "gx/sim/integrator.hpp"
 
 namespace gx::sim {
 
@@ -161,9 +160,8 @@ void DemSystem::run(long long steps) {
   }
 }
 
-// First half of velocity Verlet, as integrator.cpp's initial_integrate (same operations in the
-// same order), also writing the moving part of the force loop's records. Returns the largest
-// squared displacement since the last list build.
+// First half of velocity Verlet (dem_system.hpp), also writing the moving part of the force loop's
+// records. Returns the largest squared displacement since the last list build.
 double DemSystem::integrate_first_half() {
   const double dt = params_.dt, dtf = 0.5 * dt;
   const long n = static_cast<long>(p_.size());
@@ -821,7 +819,7 @@ void DemSystem::compute_forces_impl(double dth) {
         Tx[i] = tx; Ty[i] = ty; Tz[i] = tz;
       }
       if (kick) {
-        // Second half of velocity Verlet (integrator.hpp), fused here to save a pass.
+        // Second half of velocity Verlet (dem_system.hpp), fused here to save a pass.
         const double a = dtf * (Mono ? im0 : inv_mass[i]);
         vx += a * fx; vy += a * fy; vz += a * fz;
         double wx = 0, wy = 0, wz = 0, b = 0;

@@ -1,5 +1,8 @@
 // The DEM engine: spheres in the container (walls.hpp) with the LIGGGHTS Hertz-Mindlin contact law
-// (contact_model.hpp), a Verlet list (neighbour_list.hpp) and velocity Verlet (integrator.hpp).
+// (contact_model.hpp), a Verlet list (neighbour_list.hpp) and velocity Verlet for translation and
+// rotation of the spheres and for the lid (as LIGGGHTS fix nve/sphere: v += dt/2 F/m, x += dt v,
+// w += dt/2 T/I | new forces | v += dt/2 F/m, w += dt/2 T/I; exact for constant forces, second order
+// and time-reversible otherwise), fused with the force loop's per-particle passes.
 // Force loop: OpenMP over rows of the half list, each thread accumulating into its own force
 // buffer, buffers summed in thread order: no atomics, and for a fixed thread count the result is
 // deterministic (bit-identical between runs and across checkpoint/resume).
