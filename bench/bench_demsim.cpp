@@ -33,6 +33,8 @@ void BM_DemsimVibrateD30(benchmark::State& state) {
   sp.dt = stiff ? 2e-7 : 6.25e-6;
   sp.threads = threads;
   sp.skin = 0.1 * 2.3e-3;
+  if (const char* e = std::getenv("GX_DEMSIM_BENCH_SKIN")) sp.skin = std::atof(e) * 2.3e-3;  // diameters
+  if (const char* e = std::getenv("GX_DEMSIM_BENCH_INNER")) sp.inner_list_steps = std::atoi(e);
   gx::sim::Walls w;
   w.cylinder.radius = 0.015;
   w.bottom.amplitude = 0.00023;

@@ -209,3 +209,71 @@ TEST(ForceKernel, RunEqualsRepeatedStepBitForBit) {
   EXPECT_GT(contacts, 10u);
   }
 }
+
+TEST(ForceKernel, InnerListGivesTheSameBitsAsTheFullList) {
+  // The inner list (dem_system.hpp) only skips pairs and wall rows that cannot touch before its
+  // displacement bound runs out: with it and without it (inner_list_steps = 0) a run must give
+  // the same bits. A vibrated frictional bed with walls and lid (pairs and rows enter and leave
+  // the inner list), soft and stiff, 1 and 2 threads.
+  for (const double stiffness : {63e6, 63e9})
+    for (int threads : {1, 2}) {
+      auto make = [&](int inner_steps) {
+        const Material m = gx::sim::test::table1(0.6, 0.5, stiffness);
+        SystemParams sp = gx::sim::test::params(m, 0.1, 9.8);
+        sp.threads = threads;
+        sp.skin = 2.3e-4;
+        sp.inner_list_steps = inner_steps;
+        Walls w;
+        w.cylinder.radius = 0.006;
+        w.bottom.amplitude = 0.00023;
+        w.bottom.frequency = 50;
+        w.bottom.active = true;
+        auto sys = std::make_unique<DemSystem>(sp, w);
+        std::mt19937_64 rng(11);
+        std::uniform_real_distribution<double> u(-1, 1);
+        // A just-touching stack of 4 layers of 19 spheres (overlaps 2e-6 d) with random
+        // velocities: it collapses, is shaken and bounces on the plate during the run.
+        int id = 0;
+        const double d = 0.0023 * (1 - 2e-6);
+        for (int layer = 0; layer < 4; ++layer)
+          for (int ix = -2; ix <= 2; ++ix)
+            for (int iy = -2; iy <= 2; ++iy) {
+              const double x = d * (ix + 0.5 * (iy & 1)), y = d * 0.8660254037844386 * iy;
+              if (x * x + y * y > 0.0045 * 0.0045) continue;
+              sys->particles().add(id++, x, y, 0.00115 * (1 - 2e-6) + d * layer, 0.00115, m.density);
+              sys->particles().vx.back() = 0.01 * u(rng);
+              sys->particles().vy.back() = 0.01 * u(rng);
+              sys->particles().vz.back() = 0.01 * u(rng);
+            }
+        sys->walls().lid.present = true;
+        sys->walls().lid.mass = 1e-3;
+        sys->walls().lid.z = 0.00115 + d * 3 + 0.0013;
+        sys->initialise();
+        return sys;
+      };
+      auto a = make(20), b = make(0);
+      // 1 thread: 1 period soft, 8000 steps (~0.9 ms) stiff; 2 threads: one parallel region per
+      // step, slow on shared cores, so 1200 steps.
+      const long long steps = threads == 2 ? 1200
+                              : stiffness < 1e9 ? static_cast<long long>(std::llround(0.02 / a->params().dt))
+                                                : 8000;
+      const int chunks = 8;
+      std::size_t contacts = a->force_stats().contacts;
+      for (int c = 0; c < chunks; ++c) {
+        a->run(steps / chunks);
+        b->run(steps / chunks);
+        contacts = std::max(contacts, a->force_stats().contacts);
+      }
+      auto va = a->particles().double_arrays(), vb = b->particles().double_arrays();
+      for (std::size_t k = 0; k < va.size(); ++k) ASSERT_EQ(*va[k], *vb[k]) << "array " << k << " E " << stiffness;
+      EXPECT_EQ(a->history().pair_xi, b->history().pair_xi);
+      EXPECT_EQ(a->history().wall_xi, b->history().wall_xi);
+      EXPECT_EQ(a->walls().lid.z, b->walls().lid.z);
+      EXPECT_EQ(a->force_stats().contacts, b->force_stats().contacts);
+      EXPECT_GT(contacts, 20u);
+      EXPECT_EQ(b->inner_builds() + b->inner_uses(), 0);
+      // The inner list was built many times and used for most steps.
+      EXPECT_GT(a->inner_builds(), 10) << "E " << stiffness;
+      EXPECT_GT(a->inner_uses(), 5 * a->inner_builds()) << "E " << stiffness;
+    }
+}

@@ -177,9 +177,9 @@ GX_SIM_INLINE ContactOut<T> contact(const BatchCoefficients& bc, Vec3<T> d, T rs
     ft0 = vsel(slip, s0, st0);
     ft1 = vsel(slip, s1, st1);
     ft2 = vsel(slip, s2, st2);
-    xi.x = vsel(slip, (-s0) / kt, x0);
-    xi.y = vsel(slip, (-s1) / kt, x1);
-    xi.z = vsel(slip, (-s2) / kt, x2);
+    xi.x = vsel(slip, x0 * ratio, x0);  // = -F_t / k_t on the Coulomb limit (contact_model.hpp)
+    xi.y = vsel(slip, x1 * ratio, x1);
+    xi.z = vsel(slip, x2 * ratio, x2);
     o.f.x = o.f.x + ft0;
     o.f.y = o.f.y + ft1;
     o.f.z = o.f.z + ft2;

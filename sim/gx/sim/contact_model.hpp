@@ -92,9 +92,11 @@ inline double hertz_contact(const PairCoefficients& c, const ContactModelSpec& s
         ft0 *= ratio;
         ft1 *= ratio;
         ft2 *= ratio;
-        xi[0] = -ft0 / kt;
-        xi[1] = -ft1 / kt;
-        xi[2] = -ft2 / kt;
+        // LIGGGHTS writes xi = -F_t / k_t; that is xi * ratio exactly (F_t = -k_t xi ratio),
+        // without three divisions per contact; the two differ by rounding only.
+        xi[0] *= ratio;
+        xi[1] *= ratio;
+        xi[2] *= ratio;
       } else {
         ft0 = ft1 = ft2 = 0.0;
       }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 #include "gx/errors.hpp"
 #include "gx/sim/contact_batch.hpp"
@@ -71,7 +72,30 @@ void DemSystem::update_uniformity() {
   for (std::size_t i = 1; i < p_.size() && mono_; ++i) mono_ = p_.radius[i] == p_.radius[0] && p_.mass[i] == p_.mass[0];
 }
 
+// Positions, velocities and angular velocities back from the records into the particle arrays,
+// after passes that wrote only the records. Forces and torques are not copied back: only the
+// last (not fused) pass of run() leaves them for the next run(), and it writes them itself.
+void DemSystem::sync_arrays_from_records() {
+  if (!arrays_stale_) return;
+  arrays_stale_ = false;
+  const std::size_t n = p_.size();
+  const double* recp = rec_p(rec_);
+  const double* recv = rec_v(rec_, n);
+  const bool rot = params_.model.tangential == TangentialModel::history;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* q = recp + kRecP * i;
+    const double* u = recv + kRecV * i;
+    p_.x[i] = q[0]; p_.y[i] = q[1]; p_.z[i] = q[2];
+    p_.vx[i] = u[0]; p_.vy[i] = u[1]; p_.vz[i] = u[2];
+    if (rot) {
+      p_.wx[i] = u[3]; p_.wy[i] = u[4]; p_.wz[i] = u[5];
+    }
+  }
+}
+
 void DemSystem::rebuild() {
+  inner_valid_ = false;
+  sync_arrays_from_records();
   const std::vector<uint32_t> order = list_.spatial_order(p_);
   bool identity = true;
   for (std::size_t k = 0; k < order.size(); ++k)
@@ -97,6 +121,7 @@ void DemSystem::rebuild() {
 }
 
 void DemSystem::refresh_list_state() {
+  inner_valid_ = false;
   const std::vector<uint32_t>& start = list_.start();
   const std::size_t np = list_.pairs();
   row_.resize(np);
@@ -119,6 +144,7 @@ void DemSystem::refresh_list_state() {
 
 void DemSystem::compute_forces(bool advance_history) {
   const double dth = advance_history ? params_.dt : 0.0;
+  choose_inner_mode();
   const bool mono = mono_ && !p_.x.empty();
   if (params_.model.tangential == TangentialModel::history) {
     if (mono) compute_forces_impl<TangentialModel::history, true>(dth);
@@ -127,6 +153,43 @@ void DemSystem::compute_forces(bool advance_history) {
     if (mono) compute_forces_impl<TangentialModel::none, true>(dth);
     else compute_forces_impl<TangentialModel::none, false>(dth);
   }
+}
+
+void DemSystem::choose_inner_mode() {
+  // Only inside run(): there the displacement bounds are accumulated after every position update.
+  inner_mode_ = 0;
+  const int steps = params_.inner_list_steps;
+  if (!final_kick_ || steps <= 0 || p_.x.empty()) {
+    inner_valid_ = false;
+    return;
+  }
+  const double margin = 0.98;  // headroom for the rounding of the bounds
+  if (inner_valid_ && inner_threads_ == params_.threads && 2.0 * inner_disp_p_ <= margin * inner_s2_ &&
+      inner_disp_p_ + inner_disp_w_ <= margin * inner_s2_) {
+    inner_mode_ = 2;
+    ++inner_uses_;
+    return;
+  }
+  inner_valid_ = false;
+  const double vp = std::sqrt(last_vmax2_), vw = wall_speed_bound();
+  const double s2 = std::max(static_cast<double>(steps) * params_.dt * std::max(2.0 * vp, vp + vw) / margin,
+                             1e-3 * list_.skin());
+  if (!(s2 <= 0.5 * list_.skin())) return;  // as fast as the skin allows: the list itself
+  inner_mode_ = 1;
+  ++inner_builds_;
+  inner_s2_ = s2;
+  inner_disp_p_ = inner_disp_w_ = 0.0;
+  inner_threads_ = params_.threads;
+  inner_valid_ = true;  // from the end of this evaluation on
+}
+
+// Largest speed of a wall along its normal over the next step: the plate's amplitude bound and
+// the lid's current speed (the cylinder is fixed).
+double DemSystem::wall_speed_bound() const {
+  const VibratingPlate& b = walls_.bottom;
+  double v = b.active ? std::fabs(b.amplitude * b.omega()) : 0.0;
+  if (walls_.lid.present) v = std::max(v, std::fabs(walls_.lid.v));
+  return v;
 }
 
 void DemSystem::step() { run(1); }
@@ -156,6 +219,12 @@ void DemSystem::run(long long steps) {
         lid.z += dt * lid.v;
       }
       moved2 = next_moved2_;
+      // Bounds of the displacement since the inner build (the plate's over the step, the lid's
+      // exactly dt |v|).
+      inner_disp_p_ += dt * std::sqrt(last_vmax2_);
+      const VibratingPlate& b = walls_.bottom;
+      inner_disp_w_ += dt * std::max(b.active ? std::fabs(b.amplitude * b.omega()) : 0.0,
+                                     lid.present ? std::fabs(lid.v) : 0.0);
     }
   }
 }
@@ -182,13 +251,16 @@ double DemSystem::integrate_first_half() {
   const bool write_rec = rec_static_ok_ && rec_.size() == rec_doubles(static_cast<std::size_t>(n));
   double* recp = rec_p(rec_);
   double* recv = rec_v(rec_, static_cast<std::size_t>(n));
-  double moved2 = 0.0;
+  double moved2 = 0.0, vmax2 = 0.0, vsum = 0.0;  // vsum: NaN-propagating (max drops NaN)
   const int threads = params_.threads;
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) reduction(max : moved2)
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) reduction(max : moved2, vmax2) reduction(+ : vsum)
   for (long i = 0; i < n; ++i) {
     // Locals: each value loaded and stored once (the arrays may alias as far as the compiler knows).
     const double a = dtf * (mono ? im0 : im[i]);
     const double vxi = vx[i] + a * fx[i], vyi = vy[i] + a * fy[i], vzi = vz[i] + a * fz[i];
+    const double v2 = vxi * vxi + vyi * vyi + vzi * vzi;
+    vmax2 = std::max(vmax2, v2);
+    vsum += v2;
     const double xi = x[i] + dt * vxi, yi = y[i] + dt * vyi, zi = z[i] + dt * vzi;
     vx[i] = vxi; vy[i] = vyi; vz[i] = vzi;
     x[i] = xi; y[i] = yi; z[i] = zi;
@@ -218,6 +290,9 @@ double DemSystem::integrate_first_half() {
     lid.z += dt * lid.v;
   }
   rec_fresh_ = write_rec;
+  // Positions may have been changed from outside since the last step: a fresh inner list.
+  inner_valid_ = false;
+  last_vmax2_ = vsum == vsum ? vmax2 : std::numeric_limits<double>::infinity();
   return moved2;
 }
 
@@ -242,6 +317,8 @@ struct KernelArgs {
   batch::BatchCoefficients bpp;
   DampingPrefactors dp_pp, dp_pw;
   double reff_pp, dth;
+  int inner_mode;  // 0: test every list pair; 1: and build the inner list; 2: test the inner list
+  double s2;       // inner skin (m), modes 1 and 2
   bool walls_on, lid_on;
   double R, zb, vb, zl, vl;
 };
@@ -297,7 +374,30 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
     maxov = std::max(maxov, o.delta);
   };
 
-  for (std::size_t b0 = begin; b0 < end; b0 += kBlockRows) {
+  const int inner_mode = a.inner_mode;
+  if (inner_mode == 1) {
+    // Room for every pair and row of this thread's range.
+    const std::size_t pairs = begin < end ? start[end] - start[begin] : 0;
+    const std::size_t blocks = (end - begin + kBlockRows - 1) / kBlockRows + 1;
+    if (scratch.ii.size() < pairs) {
+      scratch.ii.resize(pairs);
+      scratch.ij.resize(pairs);
+      scratch.ik.resize(pairs);
+    }
+    if (scratch.wrow.size() < end - begin) scratch.wrow.resize(end - begin);
+    scratch.iblock.assign(blocks, 0);
+    scratch.wblock.assign(blocks, 0);
+  }
+  uint32_t* __restrict ii = scratch.ii.data();
+  uint32_t* __restrict ij = scratch.ij.data();
+  uint32_t* __restrict ik = scratch.ik.data();
+  uint32_t* __restrict iblock = scratch.iblock.data();
+  uint32_t* __restrict wrow = scratch.wrow.data();
+  uint32_t* __restrict wblock = scratch.wblock.data();
+  std::size_t ni = 0, nwi = 0;  // inner entries so far (mode 1)
+  const double s2 = a.s2;
+
+  for (std::size_t b0 = begin, blk = 0; b0 < end; b0 += kBlockRows, ++blk) {
     const std::size_t b1 = std::min(end, b0 + kBlockRows);
     const uint32_t k0 = start[b0], k1 = start[b1];
     // Room for the block's pairs (step 1) and its rows (step 3).
@@ -324,14 +424,41 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
         if (was > static_cast<uint8_t>(t)) pxi[3 * kk] = pxi[3 * kk + 1] = pxi[3 * kk + 2] = 0.0;
       }
     };
-    for (; k < k1; ++k) {
-      const uint32_t i = row[k], j = nbr[k];
+    auto pair_rsq = [&](uint32_t i, uint32_t j, double& rsum) __attribute__((always_inline)) {
       const double* qi = rp + kRecP * i;
       const double* qj = rp + kRecP * j;
       const double dx = qi[0] - qj[0], dy = qi[1] - qj[1], dz = qi[2] - qj[2];
-      const double rsum = qi[3] + qj[3];
-      const double rsq = dx * dx + dy * dy + dz * dz;
-      keep(k, i, j, !(rsq >= rsum * rsum));
+      rsum = qi[3] + qj[3];
+      return dx * dx + dy * dy + dz * dz;
+    };
+    if (inner_mode == 2) {
+      for (uint32_t e = iblock[blk], e1 = iblock[blk + 1]; e < e1; ++e) {
+        const uint32_t i = ii[e], j = ij[e];
+        double rsum;
+        const double rsq = pair_rsq(i, j, rsum);
+        keep(ik[e], i, j, !(rsq >= rsum * rsum));
+      }
+    } else if (inner_mode == 1) {
+      iblock[blk] = static_cast<uint32_t>(ni);
+      for (; k < k1; ++k) {
+        const uint32_t i = row[k], j = nbr[k];
+        double rsum;
+        const double rsq = pair_rsq(i, j, rsum);
+        keep(k, i, j, !(rsq >= rsum * rsum));
+        const double rs2 = rsum + s2;
+        ii[ni] = i;
+        ij[ni] = j;
+        ik[ni] = k;
+        ni += !(rsq >= rs2 * rs2);  // NaN stays in, as it counts as touching
+      }
+      iblock[blk + 1] = static_cast<uint32_t>(ni);
+    } else {
+      for (; k < k1; ++k) {
+        const uint32_t i = row[k], j = nbr[k];
+        double rsum;
+        const double rsq = pair_rsq(i, j, rsum);
+        keep(k, i, j, !(rsq >= rsum * rsum));
+      }
     }
     ncontacts += nc;
     // 2. Contacts.
@@ -518,16 +645,33 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
     // (wtouch bit w: the history of wall w may be non-zero); only those do the wall work.
     if (a.walls_on) {
       std::size_t nw = 0;
+      const uint32_t* wlist = ci;
       const double zb = a.zb, zl = a.lid_on ? a.zl : 1e300, R = a.R;
-      for (std::size_t i = b0; i < b1; ++i) {
-        const double* q = rp + kRecP * i;
-        const double x = q[0], y = q[1], z = q[2], r = q[3];
-        const bool near = (r - (z - zb) > 0.0) | !(x * x + y * y < (R - r) * (R - r)) | (r - (zl - z) > 0.0);
-        ci[nw] = static_cast<uint32_t>(i);
-        nw += near | (kHist && wtouch[i] != 0);
+      if (inner_mode == 2) {
+        // Rows within s2 of a wall at the inner build: every other row has no wall contact and,
+        // after the build's pass, no wall history.
+        wlist = wrow + wblock[blk];
+        nw = wblock[blk + 1] - wblock[blk];
+      } else {
+        if (inner_mode == 1) wblock[blk] = static_cast<uint32_t>(nwi);
+        for (std::size_t i = b0; i < b1; ++i) {
+          const double* q = rp + kRecP * i;
+          const double x = q[0], y = q[1], z = q[2], r = q[3];
+          const bool near = (r - (z - zb) > 0.0) | !(x * x + y * y < (R - r) * (R - r)) | (r - (zl - z) > 0.0);
+          ci[nw] = static_cast<uint32_t>(i);
+          nw += near | (kHist && wtouch[i] != 0);
+          if (inner_mode == 1) {
+            const double rs = r + s2;
+            const bool near2 = !(rs - (z - zb) <= 0.0) | !(x * x + y * y < (R - rs) * (R - rs)) |
+                               !(rs - (zl - z) <= 0.0) | (kHist && wtouch[i] != 0);
+            wrow[nwi] = static_cast<uint32_t>(i);
+            nwi += near2;
+          }
+        }
+        if (inner_mode == 1) wblock[blk + 1] = static_cast<uint32_t>(nwi);
       }
       for (std::size_t c2 = 0; c2 < nw; ++c2) {
-        const std::size_t i = ci[c2];
+        const std::size_t i = wlist[c2];
         const double* ri_rec = rp + kRecP * i;
         const double xi_ = ri_rec[0], yi_ = ri_rec[1], zi_ = ri_rec[2], ri = ri_rec[3];
         const double* ui = rv + kRecV * i;
@@ -622,6 +766,7 @@ void DemSystem::compute_forces_impl(double dth) {
   tmax_.assign(nt, 0.0);
   tcontacts_.assign(nt, 0);
   const bool pack = !rec_fresh_ || rec_.size() != rec_doubles(n);
+  if (pack && arrays_stale_) throw Error("internal: particle arrays and force-loop records both stale");
   rec_.resize(rec_doubles(n));
   // The per-thread buffers are all zero between evaluations: the reduction clears what it read.
   for (auto& b : tbuf_)
@@ -656,6 +801,8 @@ void DemSystem::compute_forces_impl(double dth) {
   ka.dp_pp = damping_prefactors(pp_, n ? 0.5 * p_.mass[0] : 0.0);
   ka.dp_pw = damping_prefactors(pw_, n ? p_.mass[0] : 0.0);
   ka.dth = dth;
+  ka.inner_mode = inner_mode_;
+  ka.s2 = inner_s2_;
   ka.walls_on = params_.walls_enabled;
   ka.R = walls_.cylinder.radius;
   ka.zb = walls_.bottom.z(time_);
@@ -667,11 +814,19 @@ void DemSystem::compute_forces_impl(double dth) {
   const bool kick = final_kick_;
   const bool fuse = kick && fuse_next_;
   tmoved_.assign(nt, 0.0);
+  tvmax2_.assign(nt, 0.0);
   // The fused first half of the next step writes the records' moving part when their radius and
   // mass fields are valid (true after this evaluation's packing pass).
   const bool write_rec = fuse && (pack || rec_static_ok_);
   const std::vector<double>& reference = list_.reference_mut();
   const bool check = reference.size() == 3 * n;
+#if GX_SIM_HAVE_D2
+  // The usual pass of a run (below): reads and writes the records only.
+  const bool sse_fused = Mono && kick && fuse && check && write_rec && nt <= 2;
+#else
+  const bool sse_fused = false;
+#endif
+  if (!sse_fused) sync_arrays_from_records();
   const double* ref = reference.data();
   const bool rot = kRot;
   const double dt = params_.dt;
@@ -721,54 +876,72 @@ void DemSystem::compute_forces_impl(double dth) {
     double* wxm = p_.wx.data(); double* wym = p_.wy.data(); double* wzm = p_.wz.data();
     constexpr int kComp = kRot ? 6 : 3;
     double* X = p_.x.data(); double* Y = p_.y.data(); double* Z = p_.z.data();
-    double moved2 = 0.0;
+    double moved2 = 0.0, vmax2 = 0.0, vsum = 0.0;
     // Rows of this thread in the loop below: the same static partition.
 #if GX_SIM_HAVE_D2
     // The usual case of a run (kick, fused next half step, list check, records, one or two
     // threads, monodisperse) two particles per instruction: the same operations as the scalar
     // loop below, lane by lane.
     std::size_t i_from = begin;
-    if (Mono && kick && fuse && check && write_rec && nt <= 2) {
+    if (sse_fused) {
       using batch::D2;
       const double* b0p = tbuf_[0].data();
       const double* b1p = nt == 2 ? tbuf_[1].data() : nullptr;
       const D2 zero2 = _mm_setzero_pd();
       const D2 vm = batch::splat<D2>(visc * m0), mg = batch::splat<D2>(m0 * g);
       const D2 a2 = batch::splat<D2>(dtf * im0), bb2 = batch::splat<D2>(dtf * ii0), dt2 = batch::splat<D2>(dt);
-      __m128d mv = _mm_setzero_pd();
+      __m128d mv = _mm_setzero_pd(), vm2 = _mm_setzero_pd();
+      D2 vs2 = zero2;  // NaN-propagating sum of |v|^2 (max drops NaN)
       // Components c of particles i, i + 1 of an AoS buffer with stride 6.
-      auto comp = [](const double* b, std::size_t i, int c) {
-        return D2(_mm_unpacklo_pd(_mm_load_sd(b + kBuf * i + c), _mm_load_sd(b + kBuf * (i + 1) + c)));
+      // Components of particles i, i + 1 of an AoS buffer with stride 6, transposed from three
+      // two-double loads per particle.
+      auto comps = [](const double* b, std::size_t i, D2 out[6]) __attribute__((always_inline)) {
+        const double* p0 = b + kBuf * i;
+        const double* p1 = p0 + kBuf;
+        for (int h = 0; h < kComp; h += 2) {
+          const __m128d a = _mm_loadu_pd(p0 + h), c = _mm_loadu_pd(p1 + h);
+          out[h] = _mm_unpacklo_pd(a, c);
+          out[h + 1] = _mm_unpackhi_pd(a, c);
+        }
       };
       for (; i_from + 2 <= end; i_from += 2) {
         const std::size_t i = i_from;
-        D2 s2[6];
+        D2 s2[6], c0[6], c1[6];
+        comps(b0p, i, c0);
+        if (b1p) comps(b1p, i, c1);
         for (int c = 0; c < kComp; ++c) {
-          s2[c] = zero2 + comp(b0p, i, c);
-          if (b1p) s2[c] = s2[c] + comp(b1p, i, c);
+          s2[c] = zero2 + c0[c];
+          if (b1p) s2[c] = s2[c] + c1[c];
         }
         for (int u = 0; u < nt; ++u) {
           double* b = tbuf_[u].data() + kBuf * i;
           for (int c = 0; c < 12; ++c) b[c] = 0.0;
         }
-        D2 vx = _mm_loadu_pd(vxm + i), vy = _mm_loadu_pd(vym + i), vz = _mm_loadu_pd(vzm + i);
+        // State from the records (current: rec_fresh_ or packed above), not the arrays: the
+        // arrays are written back once per run() (sync_arrays_from_records) — half the traffic.
+        double* q0 = recp + kRecP * i;
+        double* q1 = q0 + kRecP;
+        double* u0 = recv + kRecV * i;
+        double* u1 = u0 + kRecV;
+        const __m128d va = _mm_load_pd(u0), vb = _mm_load_pd(u1), vc = _mm_load_pd(u0 + 2), vd = _mm_load_pd(u1 + 2);
+        D2 vx = _mm_unpacklo_pd(va, vb), vy = _mm_unpackhi_pd(va, vb), vz = _mm_unpacklo_pd(vc, vd);
         const D2 fx = s2[0] - vm * vx, fy = s2[1] - vm * vy, fz = s2[2] - vm * vz - mg;
-        _mm_storeu_pd(Fx + i, fx.v); _mm_storeu_pd(Fy + i, fy.v); _mm_storeu_pd(Fz + i, fz.v);
         vx = vx + a2 * fx; vy = vy + a2 * fy; vz = vz + a2 * fz;
         vx = vx + a2 * fx; vy = vy + a2 * fy; vz = vz + a2 * fz;
-        const D2 x = D2(_mm_loadu_pd(X + i)) + dt2 * vx, y = D2(_mm_loadu_pd(Y + i)) + dt2 * vy,
-                 z = D2(_mm_loadu_pd(Z + i)) + dt2 * vz;
-        _mm_storeu_pd(X + i, x.v); _mm_storeu_pd(Y + i, y.v); _mm_storeu_pd(Z + i, z.v);
-        _mm_storeu_pd(vxm + i, vx.v); _mm_storeu_pd(vym + i, vy.v); _mm_storeu_pd(vzm + i, vz.v);
+        const D2 v2 = vx * vx + vy * vy + vz * vz;
+        vm2 = _mm_max_pd(v2.v, vm2);
+        vs2 = vs2 + v2;
+        const __m128d pa = _mm_load_pd(q0), pb = _mm_load_pd(q1);
+        const D2 x = D2(_mm_unpacklo_pd(pa, pb)) + dt2 * vx, y = D2(_mm_unpackhi_pd(pa, pb)) + dt2 * vy,
+                 z = D2(_mm_unpacklo_pd(_mm_load_sd(q0 + 2), _mm_load_sd(q1 + 2))) + dt2 * vz;
         D2 wx = zero2, wy = zero2, wz = zero2;
         if constexpr (kRot) {
           const D2 tx = s2[3], ty = s2[4], tz = s2[5];
-          _mm_storeu_pd(Tx + i, tx.v); _mm_storeu_pd(Ty + i, ty.v); _mm_storeu_pd(Tz + i, tz.v);
-          wx = D2(_mm_loadu_pd(wxm + i)) + bb2 * tx;
-          wy = D2(_mm_loadu_pd(wym + i)) + bb2 * ty;
-          wz = D2(_mm_loadu_pd(wzm + i)) + bb2 * tz;
+          const __m128d we = _mm_load_pd(u0 + 4), wf = _mm_load_pd(u1 + 4);
+          wx = D2(_mm_unpackhi_pd(vc, vd)) + bb2 * tx;
+          wy = D2(_mm_unpacklo_pd(we, wf)) + bb2 * ty;
+          wz = D2(_mm_unpackhi_pd(we, wf)) + bb2 * tz;
           wx = wx + bb2 * tx; wy = wy + bb2 * ty; wz = wz + bb2 * tz;
-          _mm_storeu_pd(wxm + i, wx.v); _mm_storeu_pd(wym + i, wy.v); _mm_storeu_pd(wzm + i, wz.v);
         }
         const double* r = ref + 3 * i;  // x0 y0 z0 x1 y1 z1
         const __m128d r01 = _mm_loadu_pd(r), r23 = _mm_loadu_pd(r + 2), r45 = _mm_loadu_pd(r + 4);
@@ -776,12 +949,8 @@ void DemSystem::compute_forces_impl(double dth) {
                  dz = z - D2(_mm_shuffle_pd(r23, r45, 2));
         const D2 d2 = dx * dx + dy * dy + dz * dz;
         mv = _mm_max_pd(d2.v, mv);  // NaN-safe as std::max(moved2, d2): keeps moved2
-        double* q0 = recp + kRecP * i;
-        double* q1 = q0 + kRecP;
         _mm_store_pd(q0, _mm_unpacklo_pd(x.v, y.v)); _mm_store_pd(q1, _mm_unpackhi_pd(x.v, y.v));
         _mm_storel_pd(q0 + 2, z.v); _mm_storeh_pd(q1 + 2, z.v);
-        double* u0 = recv + kRecV * i;
-        double* u1 = u0 + kRecV;
         _mm_store_pd(u0, _mm_unpacklo_pd(vx.v, vy.v)); _mm_store_pd(u1, _mm_unpackhi_pd(vx.v, vy.v));
         if constexpr (kRot) {
           _mm_store_pd(u0 + 2, _mm_unpacklo_pd(vz.v, wx.v)); _mm_store_pd(u1 + 2, _mm_unpackhi_pd(vz.v, wx.v));
@@ -794,6 +963,10 @@ void DemSystem::compute_forces_impl(double dth) {
       _mm_storeu_pd(mvs, mv);
       moved2 = std::max(moved2, mvs[0]);
       moved2 = std::max(moved2, mvs[1]);
+      _mm_storeu_pd(mvs, vm2);
+      vmax2 = std::max(vmax2, std::max(mvs[0], mvs[1]));
+      _mm_storeu_pd(mvs, vs2.v);
+      vsum += mvs[0] + mvs[1];
     }
 #else
     std::size_t i_from = begin;
@@ -830,6 +1003,9 @@ void DemSystem::compute_forces_impl(double dth) {
         if (fuse) {
           // First half of the next step (integrate_first_half), with the same a, b, F, T.
           vx += a * fx; vy += a * fy; vz += a * fz;
+          const double v2 = vx * vx + vy * vy + vz * vz;
+          vmax2 = std::max(vmax2, v2);
+          vsum += v2;
           const double x = X[i] + dt * vx, y = Y[i] + dt * vy, z = Z[i] + dt * vz;
           X[i] = x; Y[i] = y; Z[i] = z;
           if constexpr (kRot) {
@@ -856,11 +1032,17 @@ void DemSystem::compute_forces_impl(double dth) {
       }
     }
     tmoved_[t] = moved2;
+    tvmax2_[t] = vsum == vsum ? vmax2 : std::numeric_limits<double>::infinity();
   }
   if (pack) rec_static_ok_ = true;
   rec_fresh_ = write_rec;
+  if (sse_fused) arrays_stale_ = true;
   next_moved2_ = 0.0;
   for (int u = 0; u < nt; ++u) next_moved2_ = std::max(next_moved2_, tmoved_[u]);
+  if (fuse) {
+    last_vmax2_ = 0.0;
+    for (int u = 0; u < nt; ++u) last_vmax2_ = std::max(last_vmax2_, tvmax2_[u]);
+  }
   double lf = 0.0;
   stats_.max_overlap = 0.0;
   stats_.contacts = 0;

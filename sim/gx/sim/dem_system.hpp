@@ -6,6 +6,14 @@
 // Force loop: OpenMP over rows of the half list, each thread accumulating into its own force
 // buffer, buffers summed in thread order: no atomics, and for a fixed thread count the result is
 // deterministic (bit-identical between runs and across checkpoint/resume).
+// Inner list (inside run()): the Verlet skin must cover the fastest particle over tens of steps of
+// the softest setting, so most list pairs are not in contact (at 63 GPa ~4 pairs, <1 contact per
+// particle). Every ~inner_list_steps steps one pass over the list keeps the pairs within
+// r_i + r_j + s2 and the rows within s2 of a wall, with s2 sized from the current speeds; the
+// steps in between test only those, until the accumulated displacement bound sum(dt |v|_max)
+// (twice for a pair; particle plus wall speed for a wall) reaches s2. A pair left out cannot
+// touch in that time, so the contacts, their order and the results are the same bits as without
+// the inner list (tested).
 // Units SI; lab frame (z up, origin at the bottom plate's rest position on the axis).
 #pragma once
 #include <vector>
@@ -28,11 +36,16 @@ struct SystemParams {
   int threads = 1;
   double viscous = 0.0;     // global viscous damping F = -viscous m v (1/s); settling only
   bool walls_enabled = true;
+  // Inner list (dem_system.cpp): steps it should last at the current speeds; 0 disables it.
+  int inner_list_steps = 20;
 };
 
-// Per-thread candidate contacts of one block of rows (dem_system.cpp).
+// Per-thread candidate contacts of one block of rows, and the thread's inner list (dem_system.cpp).
 struct ContactScratch {
   std::vector<uint32_t> ci, cj, ck;
+  // Inner list: the list pairs (i, j, k) within r_i + r_j + s2 at its build and the rows within
+  // s2 of a wall, with per-block offsets (blocks of the thread's rows, dem_system.cpp).
+  std::vector<uint32_t> ii, ij, ik, iblock, wrow, wblock;
 };
 
 struct ForceStats {
@@ -82,6 +95,9 @@ class DemSystem {
   const ForceStats& force_stats() const { return stats_; }
   const PairCoefficients& pair_coefficients() const { return pp_; }
   const PairCoefficients& wall_coefficients() const { return pw_; }
+  // Force evaluations that built / used the inner list (dem_system.cpp) since construction.
+  long long inner_builds() const { return inner_builds_; }
+  long long inner_uses() const { return inner_uses_; }
 
  private:
   // Kernel instantiated per tangential model and for the monodisperse fast path, so that neither
@@ -90,6 +106,9 @@ class DemSystem {
   void compute_forces_impl(double dt_history);
   void rebuild();
   double integrate_first_half();
+  void choose_inner_mode();
+  void sync_arrays_from_records();
+  double wall_speed_bound() const;
 
   SystemParams params_;
   Walls walls_;
@@ -115,6 +134,16 @@ class DemSystem {
   bool rec_static_ok_ = false;  // rec_'s radius and mass fields match the particles
   bool rec_fresh_ = false;      // rec_ matches the particles entirely (set by integrate_first_half)
   bool mono_ = false;  // all radii and masses equal (set by initialise)
+  bool arrays_stale_ = false;  // inside run(): positions and velocities live in rec_ only
+  // Inner list state: valid for the positions since its build while the particles moved at most
+  // inner_disp_p_ and the walls at most inner_disp_w_ (bounds accumulated from the speeds).
+  bool inner_valid_ = false;
+  int inner_threads_ = 0;
+  double inner_s2_ = 0.0, inner_disp_p_ = 0.0, inner_disp_w_ = 0.0;
+  double last_vmax2_ = 0.0;         // largest |v|^2 of the last position update
+  std::vector<double> tvmax2_;
+  int inner_mode_ = 0;              // of the current evaluation: 0 off, 1 build, 2 use
+  long long inner_builds_ = 0, inner_uses_ = 0;
 };
 
 }  // namespace gx::sim
