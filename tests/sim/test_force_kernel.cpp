@@ -277,3 +277,51 @@ TEST(ForceKernel, InnerListGivesTheSameBitsAsTheFullList) {
       EXPECT_GT(a->inner_uses(), 5 * a->inner_builds()) << "E " << stiffness;
     }
 }
+
+TEST(ForceKernel, TwoThreadPartitionFollowsTheContacts) {
+  // Contacts only in the lower half of the rows (a pressed bed under a layer of spheres that do
+  // not touch): the force-loop partition must move so that both threads get about the same
+  // number of contacts, not the same number of rows.
+  const Material m = gx::sim::test::table1(0.6, 0.5, 63e6);
+  SystemParams sp = gx::sim::test::params(m, 0.1, 0.0);
+  sp.threads = 2;
+  sp.skin = 2.3e-4;
+  Walls w;
+  w.cylinder.radius = 0.02;
+  DemSystem sys(sp, w);
+  const double d = 0.0023;
+  int id = 0;
+  for (int layer = 0; layer < 6; ++layer) {
+    const bool bed = layer < 3;
+    const double pitch = bed ? d * (1 - 1e-5) : 1.5 * d;  // pressed bed / far apart above it
+    const double z = 0.00115 + (bed ? layer * pitch : 3 * d + (layer - 3) * pitch);
+    for (int ix = -5; ix <= 5; ++ix)
+      for (int iy = -5; iy <= 5; ++iy) {
+        const double x = pitch * (ix + 0.5 * (iy & 1)), y = pitch * 0.8660254037844386 * iy;
+        if (x * x + y * y > 0.012 * 0.012) continue;
+        sys.particles().add(id++, x, y, z, 0.00115, m.density);
+      }
+  }
+  sys.initialise();
+  sys.run(130);  // rebalanced at steps 64 and 128
+  const std::vector<uint32_t>& part = sys.partition_mut();
+  ASSERT_EQ(part.size(), 3u);
+  const std::size_t n = sys.particles().size();
+  EXPECT_EQ(part[2], n);
+  // Touching pairs per side of the boundary (rows = the lower index of a pair).
+  const auto& p = sys.particles();
+  const auto& start = sys.list().start();
+  const auto& nbr = sys.list().neighbours();
+  std::size_t lower = 0, upper = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (uint32_t k = start[i]; k < start[i + 1]; ++k) {
+      const uint32_t j = nbr[k];
+      const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+      const double rs = p.radius[i] + p.radius[j];
+      if (dx * dx + dy * dy + dz * dz < rs * rs) (i < part[1] ? lower : upper) += 1;
+    }
+  ASSERT_GT(lower + upper, 500u);
+  EXPECT_LT(part[1], n / 2) << "rows split evenly although the contacts are in the lower half";
+  EXPECT_GT(static_cast<double>(upper), 0.6 * static_cast<double>(lower));
+  EXPECT_GT(static_cast<double>(lower), 0.6 * static_cast<double>(upper));
+}

@@ -12,7 +12,7 @@ namespace gx::sim {
 
 namespace {
 constexpr char kMagic[8] = {'G', 'X', 'D', 'E', 'M', 'C', 'K', 'P'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;  // 2: + force-loop row partition
 
 class Out {
  public:
@@ -155,6 +155,7 @@ void write_checkpoint(const std::string& path, const CheckpointHeader& header, c
     o.pod(sys.params().viscous);
     o.pod(sys.params().dt);
     o.pod(sys.params().skin);
+    o.vec(sys.partition_mut());
     const char end[4] = {'E', 'N', 'D', '!'};
     s.write(end, 4);
     s.flush();
@@ -211,6 +212,7 @@ void read_checkpoint_state(const std::string& path, DemSystem& sys) {
   sys.restore_skin(skin);
   sys.update_uniformity();
   sys.refresh_list_state();
+  sys.partition_mut() = in.vec<uint32_t>();  // checked against the thread count at the next evaluation
   char end[4];
   s.read(end, 4);
   if (!s || std::memcmp(end, "END!", 4) != 0) throw InputError(path, "truncated checkpoint");

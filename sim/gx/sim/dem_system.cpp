@@ -49,6 +49,7 @@ DemSystem::DemSystem(SystemParams params, Walls walls) : params_(params), walls_
 void DemSystem::set_threads(int t) {
   if (t < 1) throw UsageError("threads must be >= 1");
   params_.threads = t;
+  part_.clear();
 }
 
 void DemSystem::initialise() {
@@ -118,6 +119,53 @@ void DemSystem::rebuild() {
     hist_.pair_xi.clear();
   }
   refresh_list_state();
+}
+
+// Rows of the force loop per thread, contiguous in thread order. Contacts can sit mostly in one
+// part of the bed (the bottom of a settling or shaken bed), where equal row counts left one of two
+// threads idle most of the time: every kRebalanceSteps steps the boundaries move so that each
+// thread gets the same estimated cost (list pairs plus a weight per sphere and wall contact) of
+// the evaluation just done. The estimate counts only what the state fixes (not what the inner
+// list skipped), so runs stay deterministic, run(k) equals k x step(), and the checkpoint keeps the
+// partition for resume.
+void DemSystem::compute_partition() {
+  const std::size_t n = p_.size();
+  const std::size_t nt = static_cast<std::size_t>(params_.threads);
+  part_.assign(nt + 1, 0);
+  const std::size_t chunk = n / nt, extra = n % nt;
+  for (std::size_t t = 1; t <= nt; ++t) part_[t] = static_cast<uint32_t>(t * chunk + std::min(t, extra));
+  inner_valid_ = false;
+}
+
+void DemSystem::rebalance_partition() {
+  const std::size_t nt = static_cast<std::size_t>(params_.threads);
+  double total = 0.0;
+  for (std::size_t t = 0; t < nt; ++t)
+    for (double c : tscratch_[t].bcost) total += c;
+  if (!(total > 0.0)) return;
+  std::vector<uint32_t> next(nt + 1, 0);
+  next[nt] = part_[nt];
+  double cum = 0.0;
+  std::size_t t_next = 1;
+  for (std::size_t t = 0; t < nt && t_next < nt; ++t) {
+    const ContactScratch& sc = tscratch_[t];
+    for (std::size_t b = 0; b < sc.bcost.size() && t_next < nt; ++b) {
+      const double c = sc.bcost[b];
+      while (t_next < nt && cum + c >= total * static_cast<double>(t_next) / static_cast<double>(nt)) {
+        const double f = c > 0 ? (total * static_cast<double>(t_next) / static_cast<double>(nt) - cum) / c : 0.0;
+        const uint32_t r0 = sc.brow[b], r1 = sc.brow[b + 1];
+        next[t_next] = r0 + static_cast<uint32_t>(f * static_cast<double>(r1 - r0));
+        ++t_next;
+      }
+      cum += c;
+    }
+  }
+  for (; t_next < nt; ++t_next) next[t_next] = next[nt];
+  for (std::size_t t = 1; t <= nt; ++t) next[t] = std::max(next[t], next[t - 1]);
+  if (next != part_) {
+    part_.swap(next);
+    inner_valid_ = false;  // its parts belong to the partition
+  }
 }
 
 void DemSystem::refresh_list_state() {
@@ -396,10 +444,15 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
   uint32_t* __restrict wblock = scratch.wblock.data();
   std::size_t ni = 0, nwi = 0;  // inner entries so far (mode 1)
   const double s2 = a.s2;
+  // Per-block cost estimate for the thread partition (DemSystem::rebalance_partition).
+  const double contact_weight = kHist ? 6.0 : 3.0;
+  scratch.bcost.clear();
+  scratch.brow.clear();
 
   for (std::size_t b0 = begin, blk = 0; b0 < end; b0 += kBlockRows, ++blk) {
     const std::size_t b1 = std::min(end, b0 + kBlockRows);
     const uint32_t k0 = start[b0], k1 = start[b1];
+    std::size_t wall_contacts = 0;
     // Room for the block's pairs (step 1) and its rows (step 3).
     const std::size_t room = std::max<std::size_t>(k1 - k0, b1 - b0);
     if (scratch.ci.size() < room) {
@@ -739,6 +792,7 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
           flags |= wtouch[i] & (1u << kWallLid);  // no lid: its history is left as it is
         }
         if constexpr (kHist) wtouch[i] = flags;
+        wall_contacts += flags != 0;
         if (flags) {
           double* bi = buf + kBuf * i;
           bi[0] += fxi; bi[1] += fyi; bi[2] += fzi;
@@ -748,7 +802,13 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
         }
       }
     }
+    scratch.brow.push_back(static_cast<uint32_t>(b0));
+    // Weights relative to a contact: most list pairs are skipped by the inner list, so a pair
+    // or row counts little (the count must not depend on the inner list: see rebalance_partition).
+    scratch.bcost.push_back(0.3 * static_cast<double>(k1 - k0 + b1 - b0) +
+                            contact_weight * static_cast<double>(nc + wall_contacts));
   }
+  scratch.brow.push_back(static_cast<uint32_t>(end));
   acc.lidf = lidf;
   acc.maxov = maxov;
   acc.contacts = ncontacts;
@@ -762,6 +822,7 @@ void DemSystem::compute_forces_impl(double dth) {
   const int nt = params_.threads;
   if (tbuf_.size() != static_cast<std::size_t>(nt)) tbuf_.assign(nt, {});
   if (tscratch_.size() != static_cast<std::size_t>(nt)) tscratch_.assign(nt, {});
+  if (part_.size() != static_cast<std::size_t>(nt) + 1 || part_.back() != n) compute_partition();
   tlid_.assign(nt, 0.0);
   tmax_.assign(nt, 0.0);
   tcontacts_.assign(nt, 0);
@@ -835,6 +896,7 @@ void DemSystem::compute_forces_impl(double dth) {
   double* recv = rec_v(rec_, n);
   const double m0 = n ? p_.mass[0] : 0.0, im0 = n ? p_.inv_mass[0] : 0.0, ii0 = n ? p_.inv_inertia[0] : 0.0;
 
+  int inner_lost = 0;
 #pragma omp parallel num_threads(nt) if (nt > 1)
   {
     const int t = omp_get_thread_num();
@@ -855,13 +917,24 @@ void DemSystem::compute_forces_impl(double dth) {
         u[6] = mass[li]; u[7] = 0.0;
       }
     }
-    // Same static row partition as `omp for schedule(static)` (contiguous blocks in thread order).
+    // Same static row partition as `omp for schedule(static)` (contiguous blocks in thread order)
+    // for the per-particle pass; the contact rows by the cost-balanced partition.
     const std::size_t chunk = n / static_cast<std::size_t>(tn), extra = n % static_cast<std::size_t>(tn);
     const std::size_t ut = static_cast<std::size_t>(t);
     const std::size_t begin = ut * chunk + std::min(ut, extra);
     const std::size_t end = begin + chunk + (ut < extra ? 1 : 0);
     KernelAcc acc;
-    force_rows<TM, Mono>(ka, begin, end, buf.data(), acc, tscratch_[t]);
+    if (tn == nt) {
+      force_rows<TM, Mono>(ka, part_[ut], part_[ut + 1], buf.data(), acc, tscratch_[t]);
+    } else {
+      // Fewer threads than asked for (OpenMP may do that): static rows, and no inner list (its
+      // per-thread parts belong to the partition).
+      KernelArgs kt = ka;
+      kt.inner_mode = 0;
+      force_rows<TM, Mono>(kt, begin, end, buf.data(), acc, tscratch_[t]);
+#pragma omp atomic write
+      inner_lost = 1;
+    }
     tlid_[t] = acc.lidf;
     tmax_[t] = acc.maxov;
     tcontacts_[t] = acc.contacts;
@@ -1034,6 +1107,9 @@ void DemSystem::compute_forces_impl(double dth) {
     tmoved_[t] = moved2;
     tvmax2_[t] = vsum == vsum ? vmax2 : std::numeric_limits<double>::infinity();
   }
+  if (inner_lost) inner_valid_ = false;
+  constexpr long long kRebalanceSteps = 64;
+  if (final_kick_ && nt > 1 && step_ % kRebalanceSteps == 0) rebalance_partition();
   if (pack) rec_static_ok_ = true;
   rec_fresh_ = write_rec;
   if (sse_fused) arrays_stale_ = true;

@@ -5,7 +5,8 @@
 // and time-reversible otherwise), fused with the force loop's per-particle passes.
 // Force loop: OpenMP over rows of the half list, each thread accumulating into its own force
 // buffer, buffers summed in thread order: no atomics, and for a fixed thread count the result is
-// deterministic (bit-identical between runs and across checkpoint/resume).
+// deterministic (bit-identical between runs and across checkpoint/resume). The rows per thread
+// follow the contacts (rebalanced every 64 steps from the counts of the last evaluation).
 // Inner list (inside run()): the Verlet skin must cover the fastest particle over tens of steps of
 // the softest setting, so most list pairs are not in contact (at 63 GPa ~4 pairs, <1 contact per
 // particle). Every ~inner_list_steps steps one pass over the list keeps the pairs within
@@ -46,6 +47,9 @@ struct ContactScratch {
   // Inner list: the list pairs (i, j, k) within r_i + r_j + s2 at its build and the rows within
   // s2 of a wall, with per-block offsets (blocks of the thread's rows, dem_system.cpp).
   std::vector<uint32_t> ii, ij, ik, iblock, wrow, wblock;
+  // Rows where the thread's blocks start (+ its end) and their estimated cost (last evaluation).
+  std::vector<uint32_t> brow;
+  std::vector<double> bcost;
 };
 
 struct ForceStats {
@@ -62,6 +66,9 @@ class DemSystem {
   Walls& walls() { return walls_; }
   const Walls& walls() const { return walls_; }
   ContactHistory& history() { return hist_; }
+  // Force-loop rows per thread (threads + 1 boundaries; dem_system.cpp compute_partition), kept in
+  // checkpoints so that a resumed run uses the same one.
+  std::vector<uint32_t>& partition_mut() { return part_; }
   NeighbourList& list() { return list_; }
   const SystemParams& params() const { return params_; }
   void set_viscous(double v) { params_.viscous = v; }
@@ -108,6 +115,8 @@ class DemSystem {
   double integrate_first_half();
   void choose_inner_mode();
   void sync_arrays_from_records();
+  void compute_partition();
+  void rebalance_partition();
   double wall_speed_bound() const;
 
   SystemParams params_;
@@ -126,6 +135,7 @@ class DemSystem {
   std::vector<uint8_t> touch_;   // pair in contact at the last force evaluation (history may be != 0)
   std::vector<uint8_t> wtouch_;  // per particle, bit w: wall w's history may be != 0
   std::vector<ContactScratch> tscratch_;
+  std::vector<uint32_t> part_;
   ForceStats stats_;
   bool final_kick_ = false;
   bool fuse_next_ = false;      // compute_forces also does the first half of the next step
