@@ -9,7 +9,8 @@
 //       prints the box "0 L 0 L 0 L" on stdout
 //   bench_voronoi --volumes IN OUT XMIN XMAX YMIN YMAX ZMIN ZMAX
 //       reads "id x y z" lines, computes the cells in that non-periodic box, writes "id volume"
-//       lines, and prints "compute_s=<seconds> total_s=<seconds> maxrss_kb=<kB>" on stderr
+//       lines, and prints "compute_s=<seconds> total_s=<seconds> maxrss_kb=<kB> failed=<cells>
+//       fallbacks=<cells redone by the face-list clipper>" on stderr
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
@@ -27,6 +28,7 @@
 #include <vector>
 
 #include "gx/ana/voronoi.hpp"
+#include "gx/cli_main.hpp"
 
 namespace {
 
@@ -134,6 +136,9 @@ int volumes(int argc, char** argv) {
     std::cerr << "usage: bench_voronoi --volumes IN OUT XMIN XMAX YMIN YMAX ZMIN ZMAX\n";
     return 2;
   }
+  // As the tools do: freed arrays stay on the heap, so the computation reuses the pages of the
+  // input text instead of faulting in fresh ones.
+  gx::reuse_freed_memory();
   const auto t0 = std::chrono::steady_clock::now();
   // Whole file at once, std::from_chars: text parsing must not dominate the comparison.
   FILE* f = std::fopen(argv[2], "rb");
@@ -207,9 +212,9 @@ int volumes(int argc, char** argv) {
   const auto t3 = std::chrono::steady_clock::now();
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
-  std::fprintf(stderr, "compute_s=%.6f total_s=%.6f maxrss_kb=%ld failed=%zu\n",
+  std::fprintf(stderr, "compute_s=%.6f total_s=%.6f maxrss_kb=%ld failed=%zu fallbacks=%zu\n",
                std::chrono::duration<double>(t2 - t1).count(), std::chrono::duration<double>(t3 - t0).count(),
-               ru.ru_maxrss, v.count(gx::ana::CellStatus::failed));
+               ru.ru_maxrss, v.count(gx::ana::CellStatus::failed), v.robust_fallbacks());
   return 0;
 }
 

@@ -15,6 +15,7 @@
 #include <emmintrin.h>
 #endif
 
+
 namespace gx::ana {
 
 const char* cell_status_name(CellStatus s) {
@@ -291,6 +292,7 @@ class FastCell {
         (a == 0 ? pnx_ : a == 1 ? pny_ : pnz_)[p] = sgn ? 1.0 : -1.0;
         ph_[p] = sgn ? hi[a] : -lo[a];
         plab_[p] = labels[p];
+        for (int c = 0; c < 3; ++c) fx_[3 * p + c] = c == a ? (sgn ? hi[a] : lo[a]) : 0.0;
       }
     }
     np_ = 6;
@@ -325,8 +327,8 @@ class FastCell {
       r2_[k] = vx_[k] * vx_[k] + vy_[k] * vy_[k] + vz_[k] * vz_[k];
       max_r2_ = std::max(max_r2_, r2_[k]);
       for (int i = 0; i < 3; ++i) {
-        tp_[k][i] = table.p[k][i];
-        tn_[k][i] = table.nb[k][i];  // (triangle << 2) | slot
+        tp_[4 * k + i] = table.p[k][i];
+        tn_[4 * k + i] = table.nb[k][i];  // (triangle << 2) | slot
       }
     }
     nt_ = 8;
@@ -336,7 +338,8 @@ class FastCell {
   void clip(const Vec3& n, double h, int64_t label) { clip(n.x(), n.y(), n.z(), h, eps_ * n.norm(), label); }
 
   // Same with the tolerance e given (already scaled by |n|).
-  void clip(double nx, double ny, double nz, double h, double e, int64_t label) {
+  __attribute__((always_inline)) inline void clip(double nx, double ny, double nz, double h, double e,
+                                                  int64_t label) {
     if (empty_ || failed_) return;
     if (nt_ + np_ + 4 > cap_t_ || np_ + 2 > cap_p_) {
       grow(2 * (nt_ + np_ + 4), 2 * (np_ + 2));
@@ -363,18 +366,16 @@ class FastCell {
                                      _mm_mul_pd(NZ, _mm_loadu_pd(Z + i))),
                           H);
       };
-      for (; t + 4 <= end; t += 4) {  // four vertices per iteration: less loop overhead
+      // Four vertices per iteration up to end rounded up (the arrays are padded by 4 and hold
+      // finite values there); the lanes past end are masked off: no tail loops.
+      for (; t < end; t += 4) {
         const __m128d v0 = dist2(t), v1 = dist2(t + 2);
         _mm_storeu_pd(s + t, v0);
         _mm_storeu_pd(s + t + 2, v1);
         const int mm = _mm_movemask_pd(_mm_cmpgt_pd(v0, E)) | _mm_movemask_pd(_mm_cmpgt_pd(v1, E)) << 2;
         acc |= static_cast<uint64_t>(mm) << (t - base);
       }
-      for (; t + 2 <= end; t += 2) {
-        const __m128d v = dist2(t);
-        _mm_storeu_pd(s + t, v);
-        acc |= static_cast<uint64_t>(_mm_movemask_pd(_mm_cmpgt_pd(v, E))) << (t - base);
-      }
+      if (end - base < 64) acc &= (uint64_t{1} << (end - base)) - 1;
 #endif
       for (; t < end; ++t) {
         s[t] = nx * X[t] + ny * Y[t] + nz * Z[t] - h;
@@ -397,8 +398,8 @@ class FastCell {
     uint32_t* __restrict bu = bu_.data();
     double* __restrict nv = nv_.data();
     uint16_t* __restrict rem = rem_.data();
-    const auto* tp = tp_.data();
-    auto* tn = tn_.data();
+    uint16_t* __restrict tp = tp_.data();
+    uint32_t* __restrict tn = tn_.data();
     double* __restrict R2 = r2_.data();
     int k = 0, nbd = 0, a0 = -1;
     bool bad = false;
@@ -414,20 +415,22 @@ class FastCell {
         rem[k++] = static_cast<uint16_t>(tr);
         rem_r2 = std::max(rem_r2, R2[tr]);
         for (int i = 0; i < 3; ++i) {
-          bnd[nbd] = static_cast<uint32_t>(tr) << 2 | static_cast<uint32_t>(i);
-          nbd += static_cast<int>(!(s[tn[tr][i] >> 2] > e));
+          const uint32_t sl = static_cast<uint32_t>(tr) << 2 | static_cast<uint32_t>(i);
+          bnd[nbd] = sl;
+          nbd += static_cast<int>(!(s[tn[sl] >> 2] > e));
         }
       }
     }
     for (int r = 0; r < nbd; ++r) {
-      const int tr = static_cast<int>(bnd[r] >> 2), i = static_cast<int>(bnd[r] & 3u);
-      const uint32_t link = tn[tr][i];
+      const uint32_t sl = bnd[r];  // slot index: (tr << 2) | i
+      const int tr = static_cast<int>(sl >> 2);
+      const uint32_t link = tn[sl];
       const int u = static_cast<int>(link >> 2);
       const double su = s[u], st = s[tr];
-      const int a = tp[tr][i];
+      const int a = tp[sl];
       bad |= pst[a] == stamp;
       pst[a] = stamp;
-      bnext[a] = tp[tr][kNext3[i]];
+      bnext[a] = tp[(sl & ~3u) | static_cast<uint32_t>(kNext3[sl & 3u])];
       bu[a] = link;
       const double lam = std::clamp(su / (su - st), 0.0, 1.0);
       nv[4 * a] = X[u] + lam * (X[tr] - X[u]);
@@ -447,6 +450,12 @@ class FastCell {
     pnz_[P] = nz;
     ph_[P] = h;
     plab_[P] = label;
+    {
+      const double sc = h / (nx * nx + ny * ny + nz * nz);
+      fx_[3 * P] = sc * nx;
+      fx_[3 * P + 1] = sc * ny;
+      fx_[3 * P + 2] = sc * nz;
+    }
     // Fan the boundary loop to the new plane: triangle j = (a_j, a_{j+1}, P) in slot
     // id(j) (the removed slots first, then new ones at the end); its edge 0 faces the kept
     // neighbour, edge 1 the next new triangle (its edge 2), edge 2 the previous one (edge 1).
@@ -455,7 +464,6 @@ class FastCell {
       __asm__("" : "+r"(id));  // keeps the vectoriser off this loop
       rem[j] = static_cast<uint16_t>(id);
     }
-    auto* tpw = tp_.data();
     double new_r2 = 0;
     {
       int a = a0;
@@ -471,14 +479,14 @@ class FastCell {
         R2[id_cur] = rr;
         new_r2 = std::max(new_r2, rr);
         const int b = bnext[a];
-        tpw[id_cur][0] = static_cast<uint16_t>(a);
-        tpw[id_cur][1] = static_cast<uint16_t>(b);
-        tpw[id_cur][2] = static_cast<uint16_t>(P);
+        const uint64_t planes = static_cast<uint64_t>(a) | static_cast<uint64_t>(b) << 16 |
+                                static_cast<uint64_t>(P) << 32;
+        std::memcpy(tp + 4 * id_cur, &planes, sizeof planes);  // (a, b, P), one store
         const uint32_t link = bu[a];
-        tn[id_cur][0] = link;
-        tn[id_cur][1] = static_cast<uint32_t>(id_next) << 2 | 2u;
-        tn[id_cur][2] = static_cast<uint32_t>(id_prev) << 2 | 1u;
-        tn[link >> 2][link & 3] = static_cast<uint32_t>(id_cur) << 2;
+        tn[4 * id_cur] = link;
+        tn[4 * id_cur + 1] = static_cast<uint32_t>(id_next) << 2 | 2u;
+        tn[4 * id_cur + 2] = static_cast<uint32_t>(id_prev) << 2 | 1u;
+        tn[link] = static_cast<uint32_t>(id_cur) << 2;
         id_prev = id_cur;
         a = b;
       }
@@ -501,11 +509,11 @@ class FastCell {
         Y[hs] = Y[from];
         Z[hs] = Z[from];
         R2[hs] = R2[from];
-        tpw[hs] = tpw[from];
-        tn[hs] = tn[from];
+        std::memcpy(tp + 4 * hs, tp + 4 * from, 4 * sizeof(uint16_t));
+        std::memcpy(tn + 4 * hs, tn + 4 * from, 4 * sizeof(uint32_t));
         for (int i = 0; i < 3; ++i) {
-          const uint32_t link = tn[hs][i];
-          tn[link >> 2][link & 3] = static_cast<uint32_t>(hs) << 2 | static_cast<uint32_t>(i);
+          const uint32_t link = tn[4 * hs + i];
+          tn[link] = static_cast<uint32_t>(hs) << 2 | static_cast<uint32_t>(i);
         }
         hole[hs] = 0;
       }
@@ -535,33 +543,39 @@ class FastCell {
     for (int t = 0; t < nt_; ++t) f(Vec3(vx_[t], vy_[t], vz_[t]));
   }
 
-  // Per-plane pyramid volumes (origin apex): face f's polygon fanned from its foot point F_f.
-  // At triangle t = (f, g, h) the neighbour across edge (f -> g) is the previous vertex of face f
-  // (counter-clockwise from outside), so 6 V_f += F_f . (V_prev x V_t), each edge of f once.
+  // Per-plane pyramid volumes (origin apex): face f's polygon fanned from its foot point F_f
+  // (stored with the plane). At triangle t = (f, g, h) the neighbour across edge (f -> g) is the
+  // previous vertex of face f (counter-clockwise from outside), so 6 V_f += F_f . (V_prev x V_t),
+  // each edge of f once. Even and odd triangles add into separate arrays: consecutive triangles
+  // (one fan) share planes, and one array would chain every add through a store and a load.
   double volume() {
-    double* pv = pv_.data();
-    double* fx = fx_.data();
-    for (int f = 0; f < np_; ++f) {
-      const double sc = ph_[f] / (pnx_[f] * pnx_[f] + pny_[f] * pny_[f] + pnz_[f] * pnz_[f]);
-      fx[3 * f] = sc * pnx_[f];
-      fx[3 * f + 1] = sc * pny_[f];
-      fx[3 * f + 2] = sc * pnz_[f];
-      pv[f] = 0;
-    }
+    double* pa = pv_.data();
+    double* pb = pv2_.data();
+    const double* fx = fx_.data();
+    for (int f = 0; f < np_; ++f) pa[f] = pb[f] = 0;
     const double* X = vx_.data();
     const double* Y = vy_.data();
     const double* Z = vz_.data();
-    for (int t = 0; t < nt_; ++t) {
+    auto tri = [&](int t, double* pv) {
       const double x = X[t], y = Y[t], z = Z[t];
       for (int c = 0; c < 3; ++c) {
-        const int f = tp_[t][c], u = static_cast<int>(tn_[t][c] >> 2);
+        const int f = tp_[4 * t + c], u = static_cast<int>(tn_[4 * t + c] >> 2);
         const double ux = X[u], uy = Y[u], uz = Z[u];
         const double cx = uy * z - uz * y, cy = uz * x - ux * z, cz = ux * y - uy * x;
         pv[f] += fx[3 * f] * cx + fx[3 * f + 1] * cy + fx[3 * f + 2] * cz;
       }
+    };
+    int t = 0;
+    for (; t + 2 <= nt_; t += 2) {
+      tri(t, pa);
+      tri(t + 1, pb);
     }
+    if (t < nt_) tri(t, pa);
     double vol = 0;
-    for (int f = 0; f < np_; ++f) vol += pv[f];
+    for (int f = 0; f < np_; ++f) {
+      pa[f] += pb[f];
+      vol += pa[f];
+    }
     return vol / 6.0;
   }
   // After volume(): (label, area) of the faces, area = 3 V_f / distance(f).
@@ -613,13 +627,13 @@ class FastCell {
     }
     cap_t_ = ct;
     cap_p_ = cp;
-    for (auto* v : {&vx_, &vy_, &vz_, &r2_, &s_}) v->resize(ct + 2, 0.0);
-    tp_.resize(ct + 2);
-    tn_.resize(ct + 2);
+    for (auto* v : {&vx_, &vy_, &vz_, &r2_, &s_}) v->resize(ct + 4, 0.0);
+    tp_.resize(4 * (ct + 2));
+    tn_.resize(4 * (ct + 2));
     rem_.resize(ct + 2);
     bnd_.resize(3 * (ct + 2));
     hole_.resize(ct + 2, 0);
-    for (auto* v : {&pnx_, &pny_, &pnz_, &ph_, &pv_}) v->resize(cp + 2, 0.0);
+    for (auto* v : {&pnx_, &pny_, &pnz_, &ph_, &pv_, &pv2_}) v->resize(cp + 2, 0.0);
     fx_.resize(3 * (cp + 2));
     plab_.resize(cp + 2);
     pst_.resize(cp + 2, 0u);
@@ -631,11 +645,13 @@ class FastCell {
 
   int nt_ = 0, np_ = 0, cap_t_ = 0, cap_p_ = 0;
   std::vector<double> vx_, vy_, vz_, r2_, s_;
-  std::vector<std::array<uint16_t, 3>> tp_;  // plane indices
-  std::vector<std::array<uint32_t, 3>> tn_;  // neighbour across edge i: (triangle << 2) | its slot
+  // Per triangle t, four entries from 4 t (the fourth unused), so that a link (u << 2) | j is
+  // the index of slot j of triangle u.
+  std::vector<uint16_t> tp_;  // plane indices
+  std::vector<uint32_t> tn_;  // neighbour across edge i: (triangle << 2) | its slot
   std::vector<uint64_t> mask_;               // outside vertices of the current cut
   std::vector<uint32_t> bu_;                 // per plane: link to the kept side of its boundary edge
-  std::vector<double> pnx_, pny_, pnz_, ph_, pv_, fx_, nv_;
+  std::vector<double> pnx_, pny_, pnz_, ph_, pv_, pv2_, fx_, nv_;  // fx_: foot point (h / |n|^2) n
   std::vector<int64_t> plab_;
   std::vector<uint32_t> pst_;
   std::vector<uint16_t> rem_, bnext_;
@@ -669,10 +685,10 @@ struct FaceRecord {
 // Neighbour candidates of one cell: squared distance, index into the block-sorted positions and
 // the run (periodic image shift) it came from; the relative position is recomputed, with the same
 // arithmetic, only for the few candidates that are clipped.
+constexpr int kRunShift = 40;  // positions index < 2^40
 struct CandBuf {
   std::vector<double> d2;
-  std::vector<int64_t> m;
-  std::vector<int32_t> run;
+  std::vector<int64_t> m;  // index | run << kRunShift
   std::vector<uint32_t> order;
   std::vector<uint16_t> bkt;
   std::vector<int> cnt;
@@ -683,7 +699,6 @@ struct CandBuf {
     const std::size_t c = std::max<std::size_t>(2 * static_cast<std::size_t>(c0), 256);
     d2.resize(c);
     m.resize(c);
-    run.resize(c);
     bkt.resize(c);
     order.resize(c);
   }
@@ -1049,6 +1064,83 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
   constexpr double kStage1 = 1.9;
   const double spacing = std::cbrt(vol_dom / static_cast<double>(n));
   const double stage1_r2 = kStage1 * kStage1 * spacing * spacing;
+  // Stage 1 without periodic axes: the points with d^2 < hi2 from x (not q itself) to S.cb.
+  // Per row of blocks (y, z) the x range is the chord of the ball at the row's nearest point,
+  // so no per-block tests; the radius margin keeps every block the per-point test needs.
+  auto gather_ball = [&](FastScratch& S, const Vec3& x, int64_t q, double hi2) {
+    CandBuf& cb = S.cb;
+    cb.n = 0;
+    cb.nrun = 0;
+    cb.add_run(0.0, 0.0, 0.0);
+    const double L = std::sqrt(hi2);
+    const double hi2m = hi2 * (1 + 1e-12);
+    int r0[3], r1[3];
+    for (int a = 0; a < 3; ++a) {
+      const double f0 = std::floor((x[a] - L - dlo[a]) / hblk[a]), f1 = std::floor((x[a] + L - dlo[a]) / hblk[a]);
+      r0[a] = static_cast<int>(std::clamp(f0, 0.0, static_cast<double>(nb[a] - 1)));
+      r1[a] = static_cast<int>(std::clamp(f1, 0.0, static_cast<double>(nb[a] - 1)));
+    }
+    for (int a = 1; a < 3; ++a) {
+      const std::size_t m = static_cast<std::size_t>(r1[a] - r0[a] + 1);
+      if (S.ax_g2[a].size() < m) S.ax_g2[a].resize(m);
+      for (int i = r0[a]; i <= r1[a]; ++i) {
+        const double blo = dlo[a] + i * hblk[a], bhi = blo + hblk[a];
+        const double g = std::max({0.0, blo - x[a], x[a] - bhi});
+        S.ax_g2[a][static_cast<std::size_t>(i - r0[a])] = g * g;
+      }
+    }
+    const double x0 = x.x(), y0 = x.y(), z0 = x.z();
+    const double inv_hx = 1.0 / hblk[0], ox = x0 - dlo[0];
+    int cn = 0;
+    for (int iz = r0[2]; iz <= r1[2]; ++iz) {
+      const double gz = S.ax_g2[2][static_cast<std::size_t>(iz - r0[2])];
+      if (gz >= hi2m) continue;
+      for (int iy = r0[1]; iy <= r1[1]; ++iy) {
+        const double gyz = gz + S.ax_g2[1][static_cast<std::size_t>(iy - r0[1])];
+        if (gyz >= hi2m) continue;
+        // Blocks whose x gap to the centre is below the half chord w (a relative 1e-12 wider
+        // than needed: far more than the rounding of the block coordinates).
+        const double w = std::sqrt(hi2m - gyz);
+        const int ix0 = std::max(r0[0], static_cast<int>(std::floor((ox - w) * inv_hx)));
+        const int ix1 = std::min(r1[0], static_cast<int>(std::floor((ox + w) * inv_hx)));
+        if (ix0 > ix1) continue;
+        const int64_t brow = nb[0] * (iy + static_cast<int64_t>(nb[1]) * iz);
+        const int64_t m0 = bstart[brow + ix0], m1 = bstart[brow + ix1 + 1];
+        if (m0 == m1) continue;
+        cb.reserve(cn + static_cast<int>(m1 - m0) + 2);
+        double* __restrict d2v = cb.d2.data();
+        int64_t* __restrict mv = cb.m.data();
+        // Branch free: every point is written at cn, which advances for the points kept.
+        auto put = [&](int64_t m, double d2, int in) {
+          d2v[cn] = d2;
+          mv[cn] = m;
+          cn += in & static_cast<int>(m != q);
+        };
+        int64_t m = m0;
+#ifdef __SSE2__
+        {
+          const __m128d X0 = _mm_set1_pd(x0), Y0 = _mm_set1_pd(y0), Z0 = _mm_set1_pd(z0);
+          const __m128d HI = _mm_set1_pd(hi2);
+          // Pairs up to m1 rounded up (sx, sy, sz are padded by one); the lane past m1 is masked.
+          for (; m < m1; m += 2) {
+            const __m128d px = _mm_sub_pd(_mm_loadu_pd(&sx[m]), X0);
+            const __m128d py = _mm_sub_pd(_mm_loadu_pd(&sy[m]), Y0);
+            const __m128d pz = _mm_sub_pd(_mm_loadu_pd(&sz[m]), Z0);
+            const __m128d d2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(px, px), _mm_mul_pd(py, py)), _mm_mul_pd(pz, pz));
+            const int msk = _mm_movemask_pd(_mm_cmplt_pd(d2, HI));
+            put(m, _mm_cvtsd_f64(d2), msk & 1);
+            put(m + 1, _mm_cvtsd_f64(_mm_unpackhi_pd(d2, d2)), (msk >> 1) & static_cast<int>(m + 1 < m1));
+          }
+        }
+#endif
+        for (; m < m1; ++m) {
+          const double px = sx[m] - x0, py = sy[m] - y0, pz = sz[m] - z0;
+          put(m, px * px + py * py + pz * pz, static_cast<int>(px * px + py * py + pz * pz < hi2));
+        }
+      }
+    }
+    cb.n = cn;
+  };
   // Adds the points (and periodic images) with lo2 <= d^2 < hi2 from x to S.cb.
   auto gather_range = [&](FastScratch& S, const Vec3& x, int64_t q, double lo2, double hi2) {
     CandBuf& cb = S.cb;
@@ -1148,14 +1240,13 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
           int cn = cb.n;
           double* __restrict d2v = cb.d2.data();
           int64_t* __restrict mv = cb.m.data();
-          int32_t* __restrict rv = cb.run.data();
+          const int64_t rbits = static_cast<int64_t>(run) << kRunShift;
           // Branch-free compaction: every point is written at cn, which advances only for the
           // points kept (in range, and not the particle itself), so no data-dependent branch.
           const int64_t qs = self_image ? q : -1;
           auto put = [&](int64_t m, double d2, int in) {
             d2v[cn] = d2;
-            mv[cn] = m;
-            rv[cn] = run;
+            mv[cn] = m | rbits;
             cn += in & static_cast<int>(m != qs);
           };
           int64_t m = m0;
@@ -1210,9 +1301,16 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
       bkt[k] = static_cast<uint16_t>(bk);
       ++cnt[bk + 1];
     }
-    for (int b = 0; b < nbk; ++b) cnt[b + 1] += cnt[b];
+    // Exclusive prefix sums with the running total in a register (cnt[b + 1] += cnt[b] would
+    // chain every step through a store and a load).
+    for (int b = 0, run = 0; b < nbk; ++b) {
+      const int c = cnt[b + 1];
+      cnt[b] = run;
+      run += c;
+    }
     for (int k = 0; k < nc; ++k) order[cnt[bkt[k]]++] = static_cast<uint32_t>(k);
     const double edge = (1 - 1e-12) * lim2 / nbk;
+    const bool no_shift = !per[0] && !per[1] && !per[2];  // every run has a zero shift
     for (int r = 0; r < nc; ++r) {
       const int k = static_cast<int>(order[r]);
       const double lim = 4.0 * cell.max_radius2();
@@ -1223,11 +1321,20 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
         cell.set_failed();
         return;
       }
-      const int64_t m = cb.m[k];
-      const int rn = cb.run[k];
-      // The same arithmetic as in gather_range, so d2 belongs to exactly this vector.
-      const double px = (sx[m] + cb.rsx[rn]) - x.x(), py = (sy[m] + cb.rsy[rn]) - x.y(),
-                   pz = (sz[m] + cb.rsz[rn]) - x.z();
+      // The same arithmetic as in the gathering, so d2 belongs to exactly this vector (without
+      // image shifts: (s + 0) - x0 = s - x0).
+      const int64_t m = cb.m[k] & ((int64_t{1} << kRunShift) - 1);
+      double px, py, pz;
+      if (no_shift) {
+        px = sx[m] - x.x();
+        py = sy[m] - x.y();
+        pz = sz[m] - x.z();
+      } else {
+        const int rn = static_cast<int>(cb.m[k] >> kRunShift);
+        px = (sx[m] + cb.rsx[rn]) - x.x();
+        py = (sy[m] + cb.rsy[rn]) - x.y();
+        pz = (sz[m] + cb.rsz[rn]) - x.z();
+      }
       cell.clip(px, py, pz, 0.5 * d2, eps * std::sqrt(d2), sidx[m]);
       if (cell.empty() || cell.failed()) return;
     }
@@ -1243,7 +1350,10 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
     FastCell& cell = S.cell;
     cell.init_box(lo, hi, labels, eps);
     const double r2c = std::min(stage1_r2, 4.0 * cell.max_radius2());
-    gather_range(S, x, q, 0.0, r2c);
+    if (!per[0] && !per[1] && !per[2])
+      gather_ball(S, x, q, r2c);
+    else
+      gather_range(S, x, q, 0.0, r2c);
     clip_list(S, x, r2c);
     if (cell.empty() || cell.failed()) return;
     if (is_cyl && std::hypot(x.x(), x.y()) + std::sqrt(cell.max_radius2()) > cyl_r) clip_walls(cell, x);
