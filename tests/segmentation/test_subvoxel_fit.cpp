@@ -124,3 +124,38 @@ TEST(SphereFitter, ActiveMaskFitsOnlyFlaggedBeads) {
   EXPECT_NEAR((fits[1].centre - c2).norm(), 0.0, 2e-3);
   EXPECT_GT(fits[1].change, 0.3);
 }
+
+// ball_usable is the conservative test the fitter uses to skip the per-voxel domain test: where it
+// says yes, every point of the ball must pass usable() (checked on 2000 random points per ball, the
+// surface included); balls far from every limit must get a yes (else the shortcut never fires).
+TEST(FitDomain, BallUsableImpliesEveryPointUsable) {
+  gx::seg::FitDomain dom;
+  dom.has_cylinder = true;
+  dom.axis_point = gx::Vec3(50.3, 49.7, 0);
+  dom.axis_dir = gx::Vec3(0.02, -0.01, 1).normalized();
+  dom.r_limit = 40;
+  dom.has_plate = true;
+  dom.s_min = 8.5;
+  dom.has_fov = true;
+  dom.fov_x = 50; dom.fov_y = 50; dom.fov_r = 44;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> pos(0, 100), rad(2, 15), u(-1, 1);
+  int yes = 0;
+  for (int b = 0; b < 400; ++b) {
+    const gx::Vec3 c(pos(rng), pos(rng), pos(rng));
+    const double r = rad(rng);
+    if (!dom.ball_usable(c.x(), c.y(), c.z(), r)) continue;
+    ++yes;
+    for (int s = 0; s < 2000; ++s) {
+      gx::Vec3 d(u(rng), u(rng), u(rng));
+      if (d.norm() < 1e-9) continue;
+      d *= (s % 2 ? 1.0 : std::cbrt(0.5 * (u(rng) + 1))) / d.norm();  // surface or inside
+      const gx::Vec3 p = c + r * d;
+      ASSERT_TRUE(dom.usable(p.x(), p.y(), p.z())) << "ball " << b << " point " << s;
+    }
+  }
+  EXPECT_GT(yes, 20);
+  EXPECT_TRUE(dom.ball_usable(50, 50, 40, 10));
+  EXPECT_FALSE(dom.ball_usable(50, 50, 12, 10));  // reaches below the plate
+  EXPECT_FALSE(dom.ball_usable(85, 50, 40, 10));  // crosses the wall
+}

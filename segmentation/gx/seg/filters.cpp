@@ -287,23 +287,38 @@ DistanceMap distance_map(const std::vector<uint8_t>& mask, int nx, int ny, int n
     std::vector<int> vv(L);
 #pragma omp for schedule(static)
     for (long long line = 0; line < (long long)ny * nz; ++line) {
-      const std::size_t base = std::size_t(line) * nx;
-      for (int i = 0; i < nx; ++i) f[i] = out.d2[base + i] ? kSat : 0.0;
-      edt_1d(f.data(), d.data(), nx, vv.data(), z.data());
-      for (int i = 0; i < nx; ++i) out.d2[base + i] = uint16_t(d[i]);
+      // The input is binary (0 or saturated): the squared distance to the nearest zero, from a
+      // forward and a backward scan (what edt_1d gives on such a line, in linear time).
+      uint16_t* r = out.d2.data() + std::size_t(line) * nx;
+      int last = -1;  // index of the last zero seen
+      for (int i = 0; i < nx; ++i) {
+        if (!r[i]) { last = i; continue; }
+        vv[i] = last < 0 ? -1 : i - last;  // distance to the zero on the left (-1: none)
+      }
+      last = -1;
+      for (int i = nx - 1; i >= 0; --i) {
+        if (!r[i]) { last = i; continue; }
+        int dist = vv[i];
+        if (last >= 0 && (dist < 0 || last - i < dist)) dist = last - i;
+        r[i] = uint16_t(dist < 0 ? kSat : std::min(kSat, double(dist) * dist));
+      }
     }
     // y pass, then z pass, on the 16-bit squared distances.
 #pragma omp for schedule(static)
     for (long long line = 0; line < (long long)nx * nz; ++line) {
       const int i = int(line % nx), k = int(line / nx);
       const std::size_t base = std::size_t(k) * plane + i;
-      for (int j = 0; j < ny; ++j) f[j] = out.d2[base + std::size_t(j) * nx];
+      bool any = false;
+      for (int j = 0; j < ny; ++j) any |= (f[j] = out.d2[base + std::size_t(j) * nx]) != 0;
+      if (!any) continue;  // all zero (background): stays zero
       edt_1d(f.data(), d.data(), ny, vv.data(), z.data());
       for (int j = 0; j < ny; ++j) out.d2[base + std::size_t(j) * nx] = uint16_t(d[j]);
     }
 #pragma omp for schedule(static)
     for (long long line = 0; line < (long long)plane; ++line) {
-      for (int k = 0; k < nz; ++k) f[k] = out.d2[std::size_t(line) + std::size_t(k) * plane];
+      bool any = false;
+      for (int k = 0; k < nz; ++k) any |= (f[k] = out.d2[std::size_t(line) + std::size_t(k) * plane]) != 0;
+      if (!any) continue;  // all zero: stays zero
       edt_1d(f.data(), d.data(), nz, vv.data(), z.data());
       for (int k = 0; k < nz; ++k) out.d2[std::size_t(line) + std::size_t(k) * plane] = uint16_t(d[k]);
     }

@@ -322,6 +322,7 @@ void SegPipeline::compute(const Volume& v) {
     for (int k = 0; k < nz; ++k)
       for (int j = 0; j < ny; ++j)
         for (int i = 0; i < nx; ++i) {
+          if (!mask[v.index(i, j, k)]) continue;  // already background
           const Vec3 d = Vec3(i, j, k + v.z0) - cf.axis_point;
           const double s = d.dot(cf.axis_dir);
           const double rho = (d - s * cf.axis_dir).norm();
@@ -333,8 +334,9 @@ void SegPipeline::compute(const Volume& v) {
   std::vector<Vec3> seeds;
   std::vector<double> seed_val;
   double R = p_.diameter_vox > 0 ? 0.5 * p_.diameter_vox : 0.0;
-  double n_fg = 0;
-  for (uint8_t m : mask) n_fg += m;
+  std::size_t n_fg_count = 0;
+  for (uint8_t m : mask) n_fg_count += m;  // integer sum: vectorises
+  const double n_fg = double(n_fg_count);
   {
     DistanceMap dm = distance_map(mask, nx, ny, nz);
     std::vector<uint8_t>().swap(mask);
@@ -511,14 +513,32 @@ void SegPipeline::compute(const Volume& v) {
       if (x.ok && x.radius > 0.6 * rm && x.radius < 1.5 * rm && (x.fg - x.bg) > 0.35 * cm && x.quality >= p_.min_quality) keep.push_back(x);
       else removed.push_back(x.centre);
     // Duplicates: two fits closer than half their radii sum are one bead; keep the better fit.
+    // The kept fits go into a grid of cells >= the largest clash distance, so each test visits
+    // only the 27 cells around the candidate (same result as testing all kept fits).
     std::sort(keep.begin(), keep.end(), [](const SphereFit& a, const SphereFit& b) { return a.quality > b.quality; });
     std::vector<SphereFit> out;
+    double rkeep = 0;
+    for (auto& x : keep) rkeep = std::max(rkeep, x.radius);
+    const double dcell = std::max(1.0, 1.6 * rkeep);
+    std::unordered_map<long long, std::vector<int>> kept;
+    auto ckey = [&](int a, int b, int c) { return ((long long)(a + 100000) * 200003 + (b + 100000)) * 200003 + (c + 100000); };
     for (auto& x : keep) {
+      const int a = int(std::floor(x.centre.x() / dcell)), b = int(std::floor(x.centre.y() / dcell)), c = int(std::floor(x.centre.z() / dcell));
       bool dup = false;
-      for (auto& y : out)
-        if ((x.centre - y.centre).norm() < 0.8 * (x.radius + y.radius)) { dup = true; break; }
-      if (!dup) out.push_back(x);
-      else removed.push_back(x.centre);
+      for (int da = -1; da <= 1 && !dup; ++da)
+        for (int db = -1; db <= 1 && !dup; ++db)
+          for (int dc = -1; dc <= 1 && !dup; ++dc) {
+            auto it = kept.find(ckey(a + da, b + db, c + dc));
+            if (it == kept.end()) continue;
+            for (int q : it->second)
+              if ((x.centre - out[q].centre).norm() < 0.8 * (x.radius + out[q].radius)) { dup = true; break; }
+          }
+      if (!dup) {
+        kept[ckey(a, b, c)].push_back(int(out.size()));
+        out.push_back(x);
+      } else {
+        removed.push_back(x.centre);
+      }
     }
     n_rejected_ += int(f.size() - out.size());
     f.swap(out);

@@ -1,10 +1,14 @@
 #include "gx/seg/subvoxel_fit.hpp"
 
 #include <Eigen/Dense>
+#ifdef __SSE2__
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 #include <unordered_map>
 
 namespace gx::seg {
@@ -20,6 +24,18 @@ bool FitDomain::usable(double x, double y, double z) const {
   return true;
 }
 
+bool FitDomain::ball_usable(double x, double y, double z, double r) const {
+  if (has_fov && std::hypot(x - fov_x, y - fov_y) + r >= fov_r) return false;
+  if (has_cylinder || has_plate) {
+    if (std::abs(axis_dir.squaredNorm() - 1.0) > 1e-9) return false;  // the bounds below assume a unit axis
+    const Vec3 d = Vec3(x, y, z) - axis_point;
+    const double s = d.dot(axis_dir);
+    if (has_plate && s - r <= s_min) return false;
+    if (has_cylinder && (d - s * axis_dir).norm() + r >= r_limit) return false;
+  }
+  return true;
+}
+
 namespace {
 
 constexpr double kSqrt2 = 1.4142135623730951, kSqrtPi = 1.7724538509055159, kSqrt2Pi = 2.5066282746310002;
@@ -28,16 +44,18 @@ constexpr double kSqrt2 = 1.4142135623730951, kSqrtPi = 1.7724538509055159, kSqr
 // erf(a) + erf(b) and exp(-a^2), exp(-b^2): shared by the exact and the tabulated evaluation.
 inline double blurred_ball_terms(double d, double sg, double a, double b, double erf_sum, double ea, double eb,
                                  double* dd, double* dR, double* dsg) {
-  const double T = sg / (kSqrt2Pi * d) * (ea - eb);
+  // Two reciprocals instead of a dozen divisions (the profile tables evaluate this per entry).
+  const double id = 1.0 / d, isg = 1.0 / sg;
+  const double T = sg * id * (1.0 / kSqrt2Pi) * (ea - eb);
   const double P = 0.5 * erf_sum - T;
   if (dd) {
-    const double dT = -T / d + (a * ea + b * eb) / (kSqrtPi * d);
-    *dd = (eb - ea) / (kSqrt2Pi * sg) - dT;
+    const double dT = -T * id + (a * ea + b * eb) * id * (1.0 / kSqrtPi);
+    *dd = (eb - ea) * isg * (1.0 / kSqrt2Pi) - dT;
   }
-  if (dR) *dR = (ea + eb) / (kSqrt2Pi * sg) - (b * eb - a * ea) / (kSqrtPi * d);
+  if (dR) *dR = (ea + eb) * isg * (1.0 / kSqrt2Pi) - (b * eb - a * ea) * id * (1.0 / kSqrtPi);
   if (dsg) {
-    const double first = -(a * ea + b * eb) / (kSqrtPi * sg);
-    const double dT = (ea - eb) / (kSqrt2Pi * d) + 2.0 / (kSqrt2Pi * d) * (a * a * ea - b * b * eb);
+    const double first = -(a * ea + b * eb) * isg * (1.0 / kSqrtPi);
+    const double dT = ((ea - eb) + 2.0 * (a * a * ea - b * b * eb)) * id * (1.0 / kSqrt2Pi);
     *dsg = first - dT;
   }
   return P;
@@ -92,7 +110,7 @@ double blurred_ball_fast(double d, double R, double sg, double* dd, double* dR, 
   // table's absolute error would be amplified by 1/d there, so the few voxels with d < 1 are exact.
   if (d < 1.0) return blurred_ball(d, R, sg, dd, dR, dsg);
   const ErfExpTable& t = erf_exp_table();
-  const double a = (R - d) / (kSqrt2 * sg), b = (R + d) / (kSqrt2 * sg);
+  const double u = 1.0 / (kSqrt2 * sg), a = (R - d) * u, b = (R + d) * u;
   double erfa, ea, erfb, eb;
   erf_exp(t, a, erfa, ea);
   erf_exp(t, b, erfb, eb);
@@ -126,115 +144,215 @@ struct Grid {
 // theta = (cx, cy, cz, R, sigma, fg, bg, gx, gy, gz): the bead level varies linearly across the bead
 // (g, per voxel from the start centre c0) so that cupping / beam hardening does not shift the centre.
 constexpr int kNp = 10;
-constexpr int kNh = kNp * (kNp + 1) / 2;  // packed upper triangle of J^T J
 using Vec7 = Eigen::Matrix<double, kNp, 1>;
 using Mat7 = Eigen::Matrix<double, kNp, kNp>;
 
 // The samples of one fit, structure of arrays (the per-sample loops vectorise): position relative
-// to the start centre c0, grey value, neighbour profile sum.
+// to the start centre c0, grey value, neighbour profile sum; and the rows of the gather (one per
+// (j, k) line of voxels, samples [begin, end) in increasing x) for the neighbour sums.
 struct Samples {
   std::vector<float> ex, ey, ez, g, nb;
-  std::size_t size() const { return g.size(); }
-  void clear() { ex.clear(); ey.clear(); ez.clear(); g.clear(); nb.clear(); }
-  void push(float x, float y, float z, float gv, float n) {
-    ex.push_back(x); ey.push_back(y); ez.push_back(z); g.push_back(gv); nb.push_back(n);
+  struct Row { float ey, ez; int begin, end; };
+  std::vector<Row> rows;
+  std::size_t n = 0;
+  std::size_t size() const { return n; }
+  void reserve(std::size_t cap) {
+    if (ex.size() < cap) { ex.resize(cap); ey.resize(cap); ez.resize(cap); g.resize(cap); nb.resize(cap); }
   }
 };
 
-// The profile and its derivatives for fixed (R, sigma), tabulated every 1/64 voxel of d over the
-// range [dmin, dmax] of the samples and linearly interpolated (error ~ h^2/8 |P''| < 1e-4 of the
-// contrast): one profile evaluation per table entry instead of per voxel.
+// The profile and its derivatives for fixed (R, sigma), tabulated every 1/32 voxel of d over the
+// range [dmin, dmax] of the samples and linearly interpolated (error h^2/8 |P''| <= 3e-5 / sigma^2
+// of the contrast, 0.008 grey at sigma 0.6 and 100 grey contrast, far below any scan noise, and
+// radially symmetric, so no centre bias; the derivatives only steer the steps): one profile evaluation per table entry instead of per voxel. Each entry holds the
+// values and the slopes to the next entry (one 32-byte load per voxel).
 struct ProfileTable {
-  static constexpr float kInvStep = 64.0f;
-  struct Entry { float p, pd, pr, ps; };
+  static constexpr float kInvStep = 32.0f;
+  struct Entry { float p, pd, pr, ps, sp, spd, spr, sps; };
   std::vector<Entry> t;
   int first = 0;  // index of t[0] on the full grid (d = (first + i) / kInvStep)
-  void build(double R, double sg, double dmin, double dmax) {
+  // derivatives = false: p and sp only (for a cost-only evaluation).
+  void build(double R, double sg, double dmin, double dmax, bool derivatives) {
     first = std::max(0, int(dmin * kInvStep) - 1);
     const int n = int(dmax * kInvStep) + 3 - first;
     t.resize(n);
     for (int i = 0; i < n; ++i) {
-      double pd, pr, ps;
-      const double p = blurred_ball_fast((first + i) / double(kInvStep), R, sg, &pd, &pr, &ps);
-      t[i] = Entry{float(p), float(pd), float(pr), float(ps)};
+      double pd = 0, pr = 0, ps = 0;
+      const double p = derivatives ? blurred_ball_fast((first + i) / double(kInvStep), R, sg, &pd, &pr, &ps)
+                                   : blurred_ball_fast((first + i) / double(kInvStep), R, sg);
+      t[i] = Entry{float(p), float(pd), float(pr), float(ps), 0, 0, 0, 0};
+    }
+    for (int i = 0; i + 1 < n; ++i) {
+      t[i].sp = t[i + 1].p - t[i].p; t[i].spd = t[i + 1].pd - t[i].pd;
+      t[i].spr = t[i + 1].pr - t[i].pr; t[i].sps = t[i + 1].ps - t[i].ps;
     }
   }
 };
 
-// Cost, J^T J and J^T r of the model at theta. Per block of 64 samples the Jacobian rows are
-// computed in float, then J^T J is accumulated as 55 block dot products (SIMD) into double sums:
-// a 10x10 rank-1 update per voxel was most of the run time.
+// x[t] = sqrt(x[t]) for t < n (x 16-byte aligned). std::sqrt does not vectorise (errno branch);
+// SSE sqrtps rounds exactly as sqrtss / std::sqrt, so both paths give identical results.
+inline void sqrt_in_place(float* x, int n) {
+  int t = 0;
+#ifdef __SSE2__
+  for (; t + 4 <= n; t += 4) _mm_store_ps(x + t, _mm_sqrt_ps(_mm_load_ps(x + t)));
+#endif
+  for (; t < n; ++t) x[t] = std::sqrt(x[t]);
+}
+
+// Lane-wise dot products for the J^T J blocks: ac[l] += sum_t x[t + l] y[t + l] over t = 0, 16, ..
+// < n (n a multiple of 16, arrays 16-byte aligned); dot16x2 does two rows x, z against one y (y
+// loaded once). 16 partial sums = 4 independent SSE chains; lane by lane the same float operations
+// as the scalar fallback.
+inline void dot16(const float* x, const float* y, int n, float* ac) {
+#ifdef __SSE2__
+  __m128 a0 = _mm_load_ps(ac), a1 = _mm_load_ps(ac + 4), a2 = _mm_load_ps(ac + 8), a3 = _mm_load_ps(ac + 12);
+  for (int t = 0; t < n; t += 16) {
+    a0 = _mm_add_ps(a0, _mm_mul_ps(_mm_load_ps(x + t), _mm_load_ps(y + t)));
+    a1 = _mm_add_ps(a1, _mm_mul_ps(_mm_load_ps(x + t + 4), _mm_load_ps(y + t + 4)));
+    a2 = _mm_add_ps(a2, _mm_mul_ps(_mm_load_ps(x + t + 8), _mm_load_ps(y + t + 8)));
+    a3 = _mm_add_ps(a3, _mm_mul_ps(_mm_load_ps(x + t + 12), _mm_load_ps(y + t + 12)));
+  }
+  _mm_store_ps(ac, a0); _mm_store_ps(ac + 4, a1); _mm_store_ps(ac + 8, a2); _mm_store_ps(ac + 12, a3);
+#else
+  for (int t = 0; t < n; t += 16)
+    for (int l = 0; l < 16; ++l) ac[l] += x[t + l] * y[t + l];
+#endif
+}
+inline void dot16x2(const float* x, const float* z, const float* y, int n, float* ac, float* ad) {
+#ifdef __SSE2__
+  __m128 a0 = _mm_load_ps(ac), a1 = _mm_load_ps(ac + 4), a2 = _mm_load_ps(ac + 8), a3 = _mm_load_ps(ac + 12);
+  __m128 b0 = _mm_load_ps(ad), b1 = _mm_load_ps(ad + 4), b2 = _mm_load_ps(ad + 8), b3 = _mm_load_ps(ad + 12);
+  for (int t = 0; t < n; t += 16) {
+    const __m128 y0 = _mm_load_ps(y + t), y1 = _mm_load_ps(y + t + 4), y2 = _mm_load_ps(y + t + 8), y3 = _mm_load_ps(y + t + 12);
+    a0 = _mm_add_ps(a0, _mm_mul_ps(_mm_load_ps(x + t), y0));
+    a1 = _mm_add_ps(a1, _mm_mul_ps(_mm_load_ps(x + t + 4), y1));
+    a2 = _mm_add_ps(a2, _mm_mul_ps(_mm_load_ps(x + t + 8), y2));
+    a3 = _mm_add_ps(a3, _mm_mul_ps(_mm_load_ps(x + t + 12), y3));
+    b0 = _mm_add_ps(b0, _mm_mul_ps(_mm_load_ps(z + t), y0));
+    b1 = _mm_add_ps(b1, _mm_mul_ps(_mm_load_ps(z + t + 4), y1));
+    b2 = _mm_add_ps(b2, _mm_mul_ps(_mm_load_ps(z + t + 8), y2));
+    b3 = _mm_add_ps(b3, _mm_mul_ps(_mm_load_ps(z + t + 12), y3));
+  }
+  _mm_store_ps(ac, a0); _mm_store_ps(ac + 4, a1); _mm_store_ps(ac + 8, a2); _mm_store_ps(ac + 12, a3);
+  _mm_store_ps(ad, b0); _mm_store_ps(ad + 4, b1); _mm_store_ps(ad + 8, b2); _mm_store_ps(ad + 12, b3);
+#else
+  for (int t = 0; t < n; t += 16)
+    for (int l = 0; l < 16; ++l) {
+      ac[l] += x[t + l] * y[t + l];
+      ad[l] += z[t + l] * y[t + l];
+    }
+#endif
+}
+
+// Cost, J^T J and J^T r of the model at theta (JTJ null: the cost only, from the profile without
+// derivatives). Per block of kB samples: distances and table positions (vectorised), the table
+// look-ups (scalar), the model, residuals and Jacobian rows in float (vectorised), then J^T J,
+// J^T r and the cost as the 66 dot products of the 11 rows (Jacobian + residual), each with 16
+// float partial sums (independent SIMD chains, two rows per pass over a third), folded into
+// double sums every 8 blocks.
 double evaluate(const Samples& S, const Vec7& th, const Vec3& c0, double rmin, double reach, Mat7* JTJ, Vec7* JTr) {
-  constexpr int kB = 64;
-  double cost = 0;
-  double H[kNh] = {0}, G[kNp] = {0};
+  constexpr int kB = 128, kL = 16;  // block, partial sums per dot product (dot16: kL = 16, kB % kL == 0)
+  constexpr int kR = kNp + 1;       // rows: Jacobian 0..9, residual 10
+  constexpr int kPairs = kR * (kR + 1) / 2, kFold = 8;
+  const bool jac = JTJ != nullptr;
+  double H[kPairs] = {0};
+  alignas(64) float acc[kPairs][kL];
+  std::fill(&acc[0][0], &acc[0][0] + kPairs * kL, 0.0f);
+  auto pair = [](int a, int b) { return a * kR - a * (a - 1) / 2 + (b - a); };  // a <= b
+  int blocks = 0;
+  auto fold = [&] {
+    for (int o = 0; o < kPairs; ++o) {
+      float h = 0;
+      for (int l = 0; l < kL; ++l) h += acc[o][l];
+      H[o] += h;
+      std::fill(acc[o], acc[o] + kL, 0.0f);
+    }
+    blocks = 0;
+  };
   thread_local ProfileTable table;
   const double oxd = th[0] - c0.x(), oyd = th[1] - c0.y(), ozd = th[2] - c0.z();
   const double off = std::sqrt(oxd * oxd + oyd * oyd + ozd * ozd);
-  table.build(th[3], th[4], rmin - off - 1.0, reach + off + 2.0);
+  table.build(th[3], th[4], rmin - off - 1.0, reach + off + 2.0, jac);
   const ProfileTable::Entry* tab = table.t.data();
   const int last = int(table.t.size()) - 2, first = table.first;
   const float ox = float(oxd), oy = float(oyd), oz = float(ozd);
   const float lev = float(th[5] - th[6]), bg = float(th[6]), gx = float(th[7]), gy = float(th[8]), gz = float(th[9]);
   const std::size_t n = S.size();
-  alignas(64) float J[kNp][kB];
-  alignas(64) float Rr[kB];
+  alignas(64) float J[kR][kB];
+  alignas(64) float D[kB], F[kB], P[kB], Pd[kB], Pr[kB], Ps[kB];
+  alignas(64) int I[kB];
   for (std::size_t s0 = 0; s0 < n; s0 += kB) {
     const int m = int(std::min<std::size_t>(kB, n - s0));
+    const int mp = (m + kL - 1) / kL * kL;
     const float *ex = S.ex.data() + s0, *ey = S.ey.data() + s0, *ez = S.ez.data() + s0, *gv = S.g.data() + s0, *nbv = S.nb.data() + s0;
-    float csum = 0;
     for (int t = 0; t < m; ++t) {
       const float dx = ex[t] - ox, dy = ey[t] - oy, dz = ez[t] - oz;
-      const float d = std::sqrt(dx * dx + dy * dy + dz * dz);
-      const float x = d * ProfileTable::kInvStep;
-      const int i = std::clamp(int(x) - first, 0, last);
-      const float f = x - float(i + first);
-      const ProfileTable::Entry& A = tab[i];
-      const ProfileTable::Entry& B = tab[i + 1];
-      const float P = A.p + f * (B.p - A.p), pd = A.pd + f * (B.pd - A.pd);
-      const float pR = A.pr + f * (B.pr - A.pr), ps = A.ps + f * (B.ps - A.ps);
-      const float occ = P + nbv[t], c = lev + gx * ex[t] + gy * ey[t] + gz * ez[t];
-      const float r = gv[t] - (bg + c * occ);
-      csum += r * r;
-      Rr[t] = r;
-      const float q = -c * pd / std::max(d, 1e-3f);
-      J[0][t] = q * dx;
-      J[1][t] = q * dy;
-      J[2][t] = q * dz;
-      J[3][t] = c * pR;
-      J[4][t] = c * ps;
+      D[t] = dx * dx + dy * dy + dz * dz;
+    }
+    sqrt_in_place(D, m);
+    for (int t = 0; t < m; ++t) {
+      const float x = D[t] * ProfileTable::kInvStep;
+      const int i = std::min(std::max(int(x) - first, 0), last);
+      F[t] = x - float(i + first);
+      I[t] = i;
+    }
+    float* r = J[kR - 1];
+    if (!jac) {
+      for (int t = 0; t < m; ++t) {
+        const ProfileTable::Entry& A = tab[I[t]];
+        P[t] = A.p + F[t] * A.sp;
+      }
+      for (int t = 0; t < m; ++t) {
+        const float occ = P[t] + nbv[t], c = lev + gx * ex[t] + gy * ey[t] + gz * ez[t];
+        r[t] = gv[t] - (bg + c * occ);
+      }
+      for (int t = m; t < mp; ++t) r[t] = 0.0f;
+      dot16(r, r, mp, acc[kPairs - 1]);
+      if (++blocks == kFold || s0 + kB >= n) fold();
+      continue;
+    }
+    for (int t = 0; t < m; ++t) {
+      const ProfileTable::Entry& A = tab[I[t]];
+      const float f = F[t];
+      P[t] = A.p + f * A.sp;
+      Pd[t] = A.pd + f * A.spd;
+      Pr[t] = A.pr + f * A.spr;
+      Ps[t] = A.ps + f * A.sps;
+    }
+    for (int t = 0; t < m; ++t) {
+      const float occ = P[t] + nbv[t], c = lev + gx * ex[t] + gy * ey[t] + gz * ez[t];
+      const float q = -c * Pd[t] / std::max(D[t], 1e-3f);
+      J[0][t] = q * (ex[t] - ox);
+      J[1][t] = q * (ey[t] - oy);
+      J[2][t] = q * (ez[t] - oz);
+      J[3][t] = c * Pr[t];
+      J[4][t] = c * Ps[t];
       J[5][t] = occ;
       J[6][t] = 1.0f - occ;
       J[7][t] = ex[t] * occ;
       J[8][t] = ey[t] * occ;
       J[9][t] = ez[t] * occ;
+      r[t] = gv[t] - (bg + c * occ);
     }
-    cost += csum;
-    if (!JTJ) continue;
-    int o = 0;
-    for (int a = 0; a < kNp; ++a) {
+    for (int a = 0; a < kR; ++a)
+      for (int t = m; t < mp; ++t) J[a][t] = 0.0f;
+    for (int a = 0; a < kR; a += 2) {
       const float* ja = J[a];
-      float acc = 0;
-#pragma omp simd reduction(+ : acc)
-      for (int t = 0; t < m; ++t) acc += ja[t] * Rr[t];
-      G[a] += acc;
-      for (int b = a; b < kNp; ++b, ++o) {
-        const float* jb = J[b];
-        float h = 0;
-#pragma omp simd reduction(+ : h)
-        for (int t = 0; t < m; ++t) h += ja[t] * jb[t];
-        H[o] += h;
-      }
+      dot16(ja, ja, mp, acc[pair(a, a)]);
+      if (a + 1 == kR) break;
+      const float* jc = J[a + 1];
+      for (int b = a + 1; b < kR; ++b) dot16x2(ja, jc, J[b], mp, acc[pair(a, b)], acc[pair(a + 1, b)]);
     }
+    if (++blocks == kFold || s0 + kB >= n) fold();
   }
-  if (JTJ) {
+  if (jac) {
     int o = 0;
     for (int a = 0; a < kNp; ++a) {
-      (*JTr)[a] = G[a];
       for (int b = a; b < kNp; ++b, ++o) (*JTJ)(a, b) = (*JTJ)(b, a) = H[o];
+      (*JTr)[a] = H[o++];
     }
   }
-  return cost;
+  return H[kPairs - 1];
 }
 
 }  // namespace
@@ -278,11 +396,27 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
       }
     }
     std::vector<SphereFit> next(cur);
+    // Fitting order (results do not depend on it): per colour, the beads to fit in slices of
+    // one diameter in z, then y, then by x, so that consecutive fits read overlapping voxel boxes
+    // from cache instead of memory.
+    std::vector<std::vector<int>> order(n_colours);
+    {
+      const double D = 2 * rmax;
+      std::vector<std::tuple<int, int, double, int>> key;
+      key.reserve(n);
+      for (int q = 0; q < n; ++q) {
+        if (active && !(*active)[q]) continue;
+        const Vec3& c = cur[q].centre;
+        key.emplace_back(int(std::floor(c.z() / D)), int(std::floor(c.y() / D)), c.x(), q);
+      }
+      std::sort(key.begin(), key.end());
+      for (auto& k : key) order[colour[std::get<3>(k)]].push_back(std::get<3>(k));
+    }
     for (int col = 0; col < n_colours; ++col) {
+    const int n_col = int(order[col].size());
 #pragma omp parallel for schedule(dynamic, 4)
-    for (int b = 0; b < n; ++b) {
-      if (active && !(*active)[b]) continue;
-      if (colour[b] != col) continue;
+    for (int ob = 0; ob < n_col; ++ob) {
+      const int b = order[col][ob];
       const SphereFit& f0 = cur[b];
       const double sg0 = std::clamp(f0.sigma, 0.4, 4.0);
       const double w = shell_k_ > 0 ? shell_k_ * sg0 + shell_extra_ : 1e30;
@@ -292,24 +426,58 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
       grid.near(f0.centre, [&](int q) {
         if (q != b && (cur[q].centre - f0.centre).norm() < reach + nreach[q]) nbrs.push_back(q);
       });
-      thread_local Samples S;
-      S.clear();
       const int i0 = std::max(0, int(std::floor(f0.centre.x() - reach))), i1 = std::min(v.nx - 1, int(std::ceil(f0.centre.x() + reach)));
       const int j0 = std::max(0, int(std::floor(f0.centre.y() - reach))), j1 = std::min(v.ny - 1, int(std::ceil(f0.centre.y() + reach)));
       const int k0 = std::max(0, int(std::floor(f0.centre.z() - reach))), k1 = std::min(v.nz - 1, int(std::ceil(f0.centre.z() + reach)));
       const double zoff = v.z0;
       const double cx = f0.centre.x(), cy = f0.centre.y(), cz = f0.centre.z();
-      for (int k = k0; k <= k1; ++k)
-        for (int j = j0; j <= j1; ++j)
-          for (int i = i0; i <= i1; ++i) {
-            if (stride_ > 1 && (i + j + k) % stride_ != 0) continue;
-            const double ex = i - cx, ey = j - cy, ez = k - cz;
-            const double e2 = ex * ex + ey * ey + ez * ez;
-            if (e2 > reach * reach || e2 < rin2) continue;
-            if (!dom.usable(i, j, k + zoff)) continue;
-            S.push(float(ex), float(ey), float(ez), v.data[v.index(i, j, k)], 0.0f);
+      // The voxels with rmin^2 <= |x - c|^2 <= reach^2, row by row: per (j, k) line only the span
+      // of the outer sphere, minus the inside of the inner one, stepping by the stride; the domain
+      // test only for beads whose reach the excluded region could touch.
+      thread_local Samples S;
+      S.n = 0;
+      S.rows.clear();
+      S.reserve(std::size_t(std::max(0, i1 - i0 + 1)) * std::max(0, j1 - j0 + 1) * std::max(0, k1 - k0 + 1));
+      const bool check_dom = !dom.ball_usable(cx, cy, cz + zoff, reach + 1.0);
+      const double R2 = reach * reach;
+      const int st = stride_;
+      for (int k = k0; k <= k1; ++k) {
+        const double ez = k - cz;
+        if (ez * ez > R2) continue;
+        for (int j = j0; j <= j1; ++j) {
+          const double ey = j - cy, r2 = ey * ey + ez * ez;
+          if (r2 > R2) continue;
+          // Conservative spans (one voxel of slack); the exact test below decides.
+          const double h = std::sqrt(R2 - r2);
+          const int ia = std::max(i0, int(std::floor(cx - h)) - 1), ib = std::min(i1, int(std::ceil(cx + h)) + 1);
+          int ha = ib + 1, hb = ib;  // voxels surely inside the inner sphere (skipped)
+          if (r2 < rin2) {
+            const double hin = std::sqrt(rin2 - r2);
+            ha = int(std::ceil(cx - hin)) + 1;
+            hb = int(std::floor(cx + hin)) - 1;
           }
-      // Neighbour profile sums, one neighbour at a time over all samples (contiguous loops).
+          const std::size_t begin = S.n;
+          int i = ia;
+          if (st > 1) i += (st - (ia + j + k) % st) % st;
+          for (; i <= ib; i += st) {
+            if (i >= ha && i <= hb) {
+              i += (hb - i) / st * st;  // the last aligned index in the hole; the loop steps past it
+              continue;
+            }
+            const double ex = i - cx;
+            const double e2 = ex * ex + ey * ey + ez * ez;
+            if (e2 > R2 || e2 < rin2) continue;
+            if (check_dom && !dom.usable(i, j, k + zoff)) continue;
+            const std::size_t t = S.n++;
+            S.ex[t] = float(ex); S.ey[t] = float(ey); S.ez[t] = float(ez);
+            S.g[t] = v.data[v.index(i, j, k)];
+            S.nb[t] = 0.0f;
+          }
+          if (S.n > begin) S.rows.push_back({float(ey), float(ez), int(begin), int(S.n)});
+        }
+      }
+      // Neighbour profile sums, one neighbour at a time over the rows within its reach (rows are
+      // in page then row order: ez, then ey non-decreasing).
       const std::size_t ns = S.size();
       for (int q : nbrs) {
         const float qx = float(cur[q].centre.x() - cx), qy = float(cur[q].centre.y() - cy), qz = float(cur[q].centre.z() - cz);
@@ -317,21 +485,31 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
         const float* tq = ntab[q].data();
         const int tl = int(ntab[q].size()) - 2;
         float* nbv = S.nb.data();
-        const float *sx = S.ex.data(), *sy = S.ey.data(), *sz = S.ez.data();
-        // Samples are in page order (ez non-decreasing): only the pages within reach of q.
+        const float* sx = S.ex.data();
         const float zr = float(nreach[q]);
-        const std::size_t ta = std::size_t(std::lower_bound(sz, sz + ns, qz - zr) - sz);
-        const std::size_t tb = std::size_t(std::upper_bound(sz + ta, sz + ns, qz + zr) - sz);
-        for (std::size_t t = ta; t < tb; ++t) {
-          const float ax = sx[t] - qx, ay = sy[t] - qy, az = sz[t] - qz;
-          const float d2 = ax * ax + ay * ay + az * az;
-          if (d2 >= lim2) continue;
-          const float x = std::sqrt(d2) * float(1.0 / kNStep);
-          const int e = std::min(int(x), tl);
-          nbv[t] += tq[e] + (x - float(e)) * (tq[e + 1] - tq[e]);
+        auto row = std::lower_bound(S.rows.begin(), S.rows.end(), qz - zr, [](const Samples::Row& r, float z) { return r.ez < z; });
+        for (; row != S.rows.end() && row->ez <= qz + zr; ++row) {
+          const float ay = row->ey - qy, az = row->ez - qz;
+          const float r2 = ay * ay + az * az;
+          if (r2 >= lim2) continue;
+          // Samples of the row are in increasing x: only those within the chord (half a voxel
+          // of slack; the exact test decides).
+          const float hx = std::sqrt(lim2 - r2) + 0.5f, xlo = qx - hx, xhi = qx + hx;
+          int t = row->begin;
+          while (t < row->end && sx[t] < xlo) ++t;
+          int te = t;
+          while (te < row->end && sx[te] <= xhi) ++te;
+          for (; t < te; ++t) {
+            const float ax = sx[t] - qx;
+            const float d2 = ax * ax + ay * ay + az * az;
+            if (d2 >= lim2) continue;
+            const float x = std::sqrt(d2) * float(1.0 / kNStep);
+            const int e = std::min(int(x), tl);
+            nbv[t] += tq[e] + (x - float(e)) * (tq[e + 1] - tq[e]);
+          }
         }
       }
-      for (float& x : S.nb) x = std::min(x, 1.0f);
+      for (std::size_t t = 0; t < ns; ++t) S.nb[t] = std::min(S.nb[t], 1.0f);
       SphereFit out = f0;
       out.n_voxels = int(S.size());
       out.ok = false;
@@ -359,12 +537,16 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
         Vec7 tn = th + step;
         tn[3] = std::clamp(tn[3], 0.3 * f0.radius, 2.0 * f0.radius + 2);
         tn[4] = std::clamp(tn[4], 0.3, 5.0);
-        const double costn = evaluate(S, tn, c0, rmin, reach, &JTJn, &JTrn);
+        // A step below the tolerance ends the fit if it lowers the cost (default 0.001 voxel: far
+        // below the noise-limited precision): then J^T J at tn is never used, the cost suffices.
+        const double moved = (tn - th).head<4>().norm();
+        const bool last_step = moved < tol_;
+        const double costn = last_step ? evaluate(S, tn, c0, rmin, reach, nullptr, nullptr) : evaluate(S, tn, c0, rmin, reach, &JTJn, &JTrn);
         if (costn < cost) {
-          const double moved = (tn - th).head<4>().norm();
-          th = tn; cost = costn; JTJ = JTJn; JTr = JTrn;
+          th = tn; cost = costn;
+          if (last_step) { ++it; break; }
+          JTJ = JTJn; JTr = JTrn;
           lambda = std::max(1e-7, lambda * 0.3);
-          if (moved < tol_) { ++it; break; }  // default 0.001 voxel: far below the noise-limited precision
         } else {
           lambda *= 8;
           if (lambda > 1e6) break;

@@ -14,7 +14,10 @@
 // and those the `FitDomain` excludes (container wall, plate, outside the field of view). Sweeps
 // over all beads (Jacobi: neighbours from the previous sweep, or Gauss-Seidel over spatial colour
 // classes) are repeated `sweeps` times. The profile comes from tables (blurred_ball_fast, then
-// every 1/64 voxel per (R, sigma)); J^T J is accumulated in float blocks of 64 voxels.
+// every 1/32 voxel per (R, sigma)); J^T J is accumulated in float (SSE, 16 partial sums per entry)
+// and folded into double every 1024 voxels; a step below the tolerance is checked with the cost
+// alone. The voxels are gathered row by row (spans of the shell, no per-voxel domain test away
+// from the container) and the neighbour sums visit only the rows within each neighbour's reach.
 #pragma once
 #include <algorithm>
 #include <vector>
@@ -45,6 +48,8 @@ struct FitDomain {
   bool has_fov = false;
   double fov_x = 0, fov_y = 0, fov_r = 0;
   bool usable(double x, double y, double z) const;
+  // True if every point within distance r of (x, y, z) is usable (conservative: false near the limits).
+  bool ball_usable(double x, double y, double z, double r) const;
 };
 
 // The profile P and its derivatives (exposed for the tests).
