@@ -1,12 +1,14 @@
 // xct-synth: render a packing (exp.h5, sim.h5 frame, xyz, dump, csv) as a realistic XCT volume
 // (multi-page TIFF with ImageJ voxel-size tags) and write the ground truth beside it
-// (<out stem>.truth.csv). `--generate N` makes a random dense packing in a cylinder instead
-// (gx/seg/synthetic_packing.hpp documents the algorithm).
+// (<out stem>.truth.csv). The volume is rendered and written in z-chunks, so its size is bounded by
+// the disk, not by memory (about 1 GiB of pages whatever the volume). `--generate N` makes a random
+// dense packing in a cylinder instead (gx/seg/synthetic_packing.hpp documents the algorithm).
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 
 #include "gx/cli_main.hpp"
 #include "gx/errors.hpp"
@@ -25,12 +27,15 @@ int main(int argc, char** argv) {
     gx::seg::SynthParams P;
     bool no_container = false;
     uint64_t gen_seed = 1;
+    int gen_iterations = gx::seg::SyntheticPackingParams{}.max_iterations;
     app.add_option("packing", input, "packing file (exp.h5, sim.h5 [last frame], xyz, dump, csv)");
     app.add_option("-o,--output", output, "output TIFF (multi-page)")->required();
     app.add_option("--generate", generate, "instead of a file: random dense packing of N beads (2.3 mm) in a cylinder");
     app.add_option("--generate-container-diameters", gen_container_d, "with --generate: cylinder inner diameter in bead diameters (default: bed as high as wide)");
     app.add_option("--generate-polydispersity", gen_poly, "with --generate: relative sd of the radii");
     app.add_option("--generate-seed", gen_seed, "with --generate: random seed");
+    app.add_option("--generate-iterations", gen_iterations, "with --generate: relaxation iterations after the growth (fewer: faster, larger residual overlaps)")
+        ->check(CLI::Range(10, 1000000));
     app.add_option("--frame", frame, "frame of a trajectory (default: last)");
     app.add_option("--preset", preset, "clean | moderate | hard (set blur, noise, rings, cupping, FOV; later options override)")
         ->check(CLI::IsMember({"clean", "moderate", "hard", "als"}));
@@ -83,9 +88,11 @@ int main(int argc, char** argv) {
       sp.radius = 1.15e-3;
       sp.polydispersity = gen_poly;
       sp.seed = gen_seed;
+      sp.max_iterations = gen_iterations;
       if (gen_container_d > 0) sp.container_radius = 0.5 * gen_container_d * 2 * sp.radius;
       std::cerr << "xct-synth: generating a random packing of " << generate << " beads\n";
       pk = gx::seg::make_synthetic_packing(sp);
+      std::cerr << "xct-synth: packing done, largest overlap " << pk.observables["max_overlap_rel"] << " r\n";
     } else {
       if (input.empty()) throw gx::UsageError("give a packing file or --generate N");
       gx::Trajectory t = gx::read_any(input);
@@ -104,10 +111,26 @@ int main(int argc, char** argv) {
     }
     gx::seg::SynthTruth truth;
     std::cerr << "xct-synth: rendering\n";
-    gx::seg::Volume v = gx::seg::render_synthetic(pk, P, &truth);
+    // Rendered and written page by page: memory is bounded by a chunk of pages, not by the volume.
+    gx::seg::Volume v;  // header only (dimensions, voxel size)
+    std::unique_ptr<gx::seg::TiffStackWriter> writer;
+    int next_report = 0;
+    gx::seg::render_synthetic_pages(
+        pk, P, &truth,
+        [&](const gx::seg::Volume& h) {
+          v = h;
+          writer = std::make_unique<gx::seg::TiffStackWriter>(output, h, P.bits);
+        },
+        [&](int k, const float* page) {
+          writer->write_page(page);
+          if (v.nz >= 200 && k + 1 >= next_report) {
+            std::cerr << "xct-synth: " << k + 1 << "/" << v.nz << " pages\n";
+            next_report = k + 1 + v.nz / 10;
+          }
+        });
     std::filesystem::path op(output);
     const std::string truth_path = (op.parent_path() / (op.stem().string() + ".truth.csv")).string();
-    gx::seg::write_tiff_stack(output, v, P.bits);
+    writer->commit();
     gx::seg::write_truth_csv(truth_path, truth, v);
     std::cerr << "xct-synth: wrote " << output << " (" << v.nx << "x" << v.ny << "x" << v.nz << ", " << P.bits
               << "-bit, voxel " << truth.voxel_size_mm << " mm, " << truth.id.size() << " beads) and " << truth_path << "\n";

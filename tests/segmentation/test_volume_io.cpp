@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "gx/errors.hpp"
 #include "gx/seg/volume_io.hpp"
@@ -50,6 +51,36 @@ TEST(VolumeIo, TiffRoundTripKeepsValuesAndImageJSpacing) {
   // 16 bit.
   gx::seg::write_tiff_stack(tmp("ramp16.tif"), v, 16);
   EXPECT_EQ(gx::seg::read_volume(tmp("ramp16.tif")).data, v.data);
+}
+
+// The page-by-page writer: same file as write_tiff_stack; an incomplete stack never appears.
+TEST(VolumeIo, TiffStackWriterStreamsPagesAtomically) {
+  auto v = ramp(13, 7, 6);
+  const std::string a = tmp("whole.tif"), b = tmp("paged.tif"), c = tmp("short.tif");
+  gx::seg::write_tiff_stack(a, v, 16);
+  {
+    gx::seg::TiffStackWriter w(b, v, 16);
+    for (int k = 0; k < v.nz; ++k) w.write_page(v.data.data() + v.index(0, 0, k));
+    EXPECT_EQ(w.pages_written(), 6);
+    w.commit();
+  }
+  std::ifstream fa(a, std::ios::binary), fb(b, std::ios::binary);
+  std::string sa((std::istreambuf_iterator<char>(fa)), {}), sb((std::istreambuf_iterator<char>(fb)), {});
+  EXPECT_FALSE(sa.empty());
+  EXPECT_EQ(sa, sb);
+  {
+    gx::seg::TiffStackWriter w(c, v, 8);
+    w.write_page(v.data.data());
+    EXPECT_THROW(w.commit(), gx::Error);
+  }
+  EXPECT_FALSE(fs::exists(c));
+  // A page more than declared is refused.
+  {
+    gx::seg::TiffStackWriter w(c, v, 8);
+    for (int k = 0; k < v.nz; ++k) w.write_page(v.data.data() + v.index(0, 0, k));
+    EXPECT_THROW(w.write_page(v.data.data()), gx::Error);
+  }
+  EXPECT_FALSE(fs::exists(c));
 }
 
 TEST(VolumeIo, RejectsBadTiffs) {

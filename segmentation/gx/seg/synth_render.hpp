@@ -18,6 +18,7 @@
 // the cropped output.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,9 @@ struct SynthParams {
   int supersampling = 6;
   uint64_t seed = 7;
   double physical_diameter_mm = 0.0;  // dimensionless packings: mean diameter in mm (0: keep units)
+  // Pages rendered at a time by render_synthetic_pages (0: as many as fit in ~1 GiB of float
+  // pages, at least one bead diameter). Any value gives the same voxels: it only bounds memory.
+  int chunk_pages = 0;
 };
 
 struct SynthTruth {
@@ -62,6 +66,19 @@ struct SynthTruth {
 
 // Renders `packing` (positions in its units, container frame). Throws UsageError on bad params.
 Volume render_synthetic(const Packing& packing, const SynthParams& params, SynthTruth* truth);
+
+// The same rendering streamed in z: `begin(header)` is called once with the output's dimensions and
+// voxel size (no data), then `page(k, values)` for k = 0 .. nz-1 in order, nx * ny values each (x
+// fastest). Memory is bounded by about (chunk_pages + 2 ceil(4 blur) + 2) float pages of the
+// uncropped volume, not by the volume: the occupancy and grey values are made chunk by chunk (beads
+// in their input order, so every voxel sums the same floats in the same order), blurred in x and y
+// per page, in z from a sliding window of pages (the kernel and replicated borders of
+// gaussian_blur), and the noise is drawn page by page from one generator in the voxel order of
+// render_synthetic; the voxels are bit-identical to render_synthetic's.
+using SynthHeaderFn = std::function<void(const Volume& header)>;
+using SynthPageFn = std::function<void(int k, const float* page)>;
+void render_synthetic_pages(const Packing& packing, const SynthParams& params, SynthTruth* truth,
+                            const SynthHeaderFn& begin, const SynthPageFn& page);
 
 // Writes truth as CSV: id,x,y,z,r (mm, container frame),x_vox,y_vox,z_vox,r_vox,inside (centre inside
 // the volume: 1/0).

@@ -635,54 +635,92 @@ Volume read_volume(const std::string& path, const ReadVolumeOptions& opt) {
   return v;
 }
 
-void write_tiff_stack(const std::string& path, const Volume& v, int bits) {
+struct TiffStackWriter::Impl {
+  AtomicOutput out;
+  TIFF* t = nullptr;
+  int nx = 0, ny = 0, nz = 0, bits = 8;
+  std::array<double, 3> spacing{1, 1, 1};
+  bool spacing_known = false;
+  std::string desc;
+  std::vector<unsigned char> line;
+  explicit Impl(const std::string& path) : out(path) {}
+};
+
+TiffStackWriter::TiffStackWriter(const std::string& path, const Volume& v, int bits) {
   if (bits != 8 && bits != 16) throw UsageError("TIFF output supports 8 or 16 bits");
-  AtomicOutput out(path);
+  if (v.nx <= 0 || v.ny <= 0 || v.nz <= 0) throw UsageError(path + ": empty volume");
+  impl_ = new Impl(path);
+  Impl& m = *impl_;
+  m.nx = v.nx; m.ny = v.ny; m.nz = v.nz; m.bits = bits;
+  m.spacing = v.spacing; m.spacing_known = v.spacing_known;
   install_tiff_handlers();
-  TIFF* t = TIFFOpen(out.temp_path().c_str(), v.size() * (bits / 8) > 3.9e9 ? "w8" : "w");
-  if (!t) throw Error(path + ": cannot create TIFF");
+  m.t = TIFFOpen(m.out.temp_path().c_str(), v.size() * (bits / 8) > 3.9e9 ? "w8" : "w");
+  if (!m.t) {
+    delete impl_;
+    impl_ = nullptr;
+    throw Error(path + ": cannot create TIFF");
+  }
   std::ostringstream desc;
   desc << "ImageJ=1.53t\nimages=" << v.nz << "\nslices=" << v.nz << "\n";
   if (v.spacing_known) desc << "unit=" << (v.unit == "um" ? "micron" : v.unit) << "\nspacing=" << v.spacing[2] << "\n";
   desc << "loop=false\n";
-  const std::string d = desc.str();
-  const double maxv = bits == 8 ? 255.0 : 65535.0;
-  std::vector<unsigned char> line(std::size_t(v.nx) * (bits / 8));
-  for (int k = 0; k < v.nz; ++k) {
-    TIFFSetField(t, TIFFTAG_IMAGEWIDTH, uint32_t(v.nx));
-    TIFFSetField(t, TIFFTAG_IMAGELENGTH, uint32_t(v.ny));
-    TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, uint16_t(bits));
-    TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, uint16_t(1));
-    TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, uint16_t(SAMPLEFORMAT_UINT));
-    TIFFSetField(t, TIFFTAG_PHOTOMETRIC, uint16_t(PHOTOMETRIC_MINISBLACK));
-    TIFFSetField(t, TIFFTAG_PLANARCONFIG, uint16_t(PLANARCONFIG_CONTIG));
-    TIFFSetField(t, TIFFTAG_COMPRESSION, uint16_t(COMPRESSION_NONE));
-    TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, uint32_t(std::max(1, 65536 / std::max(1, int(line.size())))));
-    if (v.spacing_known) {
-      TIFFSetField(t, TIFFTAG_XRESOLUTION, float(1.0 / v.spacing[0]));
-      TIFFSetField(t, TIFFTAG_YRESOLUTION, float(1.0 / v.spacing[1]));
-      TIFFSetField(t, TIFFTAG_RESOLUTIONUNIT, uint16_t(RESUNIT_NONE));
-    }
-    if (k == 0) TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, d.c_str());
-    for (int j = 0; j < v.ny; ++j) {
-      const float* src = v.data.data() + v.index(0, j, k);
-      for (int i = 0; i < v.nx; ++i) {
-        double x = std::round(std::clamp(double(src[i]), 0.0, maxv));
-        if (bits == 8) line[i] = static_cast<unsigned char>(x);
-        else reinterpret_cast<uint16_t*>(line.data())[i] = static_cast<uint16_t>(x);
-      }
-      if (TIFFWriteScanline(t, line.data(), uint32_t(j), 0) < 0) {
-        TIFFClose(t);
-        throw Error(path + ": write failed");
-      }
-    }
-    if (!TIFFWriteDirectory(t)) {
-      TIFFClose(t);
-      throw Error(path + ": write failed");
-    }
+  m.desc = desc.str();
+  m.line.resize(std::size_t(v.nx) * (bits / 8));
+}
+
+TiffStackWriter::~TiffStackWriter() {
+  if (!impl_) return;
+  if (impl_->t) TIFFClose(impl_->t);
+  delete impl_;  // removes the temporary unless committed
+}
+
+void TiffStackWriter::write_page(const float* src_page) {
+  Impl& m = *impl_;
+  if (!m.t || k_ >= m.nz) throw Error(m.out.final_path() + ": more pages than declared");
+  TIFF* t = m.t;
+  const std::string& path = m.out.final_path();
+  TIFFSetField(t, TIFFTAG_IMAGEWIDTH, uint32_t(m.nx));
+  TIFFSetField(t, TIFFTAG_IMAGELENGTH, uint32_t(m.ny));
+  TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, uint16_t(m.bits));
+  TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, uint16_t(1));
+  TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, uint16_t(SAMPLEFORMAT_UINT));
+  TIFFSetField(t, TIFFTAG_PHOTOMETRIC, uint16_t(PHOTOMETRIC_MINISBLACK));
+  TIFFSetField(t, TIFFTAG_PLANARCONFIG, uint16_t(PLANARCONFIG_CONTIG));
+  TIFFSetField(t, TIFFTAG_COMPRESSION, uint16_t(COMPRESSION_NONE));
+  TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, uint32_t(std::max(1, 65536 / std::max(1, int(m.line.size())))));
+  if (m.spacing_known) {
+    TIFFSetField(t, TIFFTAG_XRESOLUTION, float(1.0 / m.spacing[0]));
+    TIFFSetField(t, TIFFTAG_YRESOLUTION, float(1.0 / m.spacing[1]));
+    TIFFSetField(t, TIFFTAG_RESOLUTIONUNIT, uint16_t(RESUNIT_NONE));
   }
-  TIFFClose(t);
-  out.commit();
+  if (k_ == 0) TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, m.desc.c_str());
+  const double maxv = m.bits == 8 ? 255.0 : 65535.0;
+  for (int j = 0; j < m.ny; ++j) {
+    const float* src = src_page + std::size_t(j) * m.nx;
+    for (int i = 0; i < m.nx; ++i) {
+      double x = std::round(std::clamp(double(src[i]), 0.0, maxv));
+      if (m.bits == 8) m.line[i] = static_cast<unsigned char>(x);
+      else reinterpret_cast<uint16_t*>(m.line.data())[i] = static_cast<uint16_t>(x);
+    }
+    if (TIFFWriteScanline(t, m.line.data(), uint32_t(j), 0) < 0) throw Error(path + ": write failed");
+  }
+  if (!TIFFWriteDirectory(t)) throw Error(path + ": write failed");
+  ++k_;
+}
+
+void TiffStackWriter::commit() {
+  Impl& m = *impl_;
+  if (k_ != m.nz)
+    throw Error(m.out.final_path() + ": " + std::to_string(k_) + " of " + std::to_string(m.nz) + " pages written");
+  TIFFClose(m.t);
+  m.t = nullptr;
+  m.out.commit();
+}
+
+void write_tiff_stack(const std::string& path, const Volume& v, int bits) {
+  TiffStackWriter w(path, v, bits);
+  for (int k = 0; k < v.nz; ++k) w.write_page(v.data.data() + v.index(0, 0, k));
+  w.commit();
 }
 
 }  // namespace gx::seg

@@ -43,6 +43,27 @@ Volume read_volume(const std::string& path, const ReadVolumeOptions& options = {
 // (`spacing=`, `unit=`) and resolution tags, so that read_volume recovers the voxel size.
 void write_tiff_stack(const std::string& path, const Volume& volume, int bits);
 
+// The same TIFF written page by page, so that a volume larger than memory can be streamed to disk
+// (xct-synth renders in z-chunks). `header` gives nx, ny, nz and the voxel size (its data is not
+// used); pages come in z order, nx * ny values each (x fastest). The file appears under `path` only
+// when commit() succeeds after all nz pages; otherwise the temporary is removed. BigTIFF when the
+// pixel data exceed ~3.9 GB.
+class TiffStackWriter {
+ public:
+  TiffStackWriter(const std::string& path, const Volume& header, int bits);
+  TiffStackWriter(const TiffStackWriter&) = delete;
+  TiffStackWriter& operator=(const TiffStackWriter&) = delete;
+  ~TiffStackWriter();
+  void write_page(const float* page);
+  void commit();
+  int pages_written() const { return k_; }
+
+ private:
+  struct Impl;
+  Impl* impl_ = nullptr;
+  int k_ = 0;
+};
+
 // Bytes of memory available to this process (MemAvailable, or the cgroup limit if lower).
 double available_memory_bytes();
 // Peak resident set size of this process (bytes).
