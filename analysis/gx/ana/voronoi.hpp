@@ -15,9 +15,9 @@
 // cubic) give exact cells.
 // CGAL's Delaunay triangulation is not used: the cell list gives the same neighbour candidates
 // with no triangulation to build and store, and the walls need the clipper anyway.
-// Speed (bench/bench_voronoi.cpp, bench/voronoi_vs_voropp.sh): one thread ~4.2x voro++ 0.4.6 on
-// dense random packings (1e5 points, end to end: ~0.40 s user CPU vs ~1.68 s; ~0.45x its
-// instruction count). Branch mispredictions cost as much as arithmetic here, so the hot loops
+// Speed (bench/bench_voronoi.cpp, bench/voronoi_vs_voropp.sh): one thread ~4.3-4.5x voro++ 0.4.6
+// on random points (1e5 points, end to end: ~0.37 s user CPU vs ~1.61 s; ~0.4x its instruction
+// count). Branch mispredictions cost as much as arithmetic here, so the hot loops
 // (candidate gathering, the boundary of the removed patch) are branch free. Cells are
 // independent, so it scales with the OpenMP threads. Memory is linear in N (positions sorted by
 // block, ~N/3 blocks, per-thread scratch only).

@@ -68,9 +68,7 @@ double otsu_threshold(const std::vector<float>& values, const std::vector<uint8_
   return lo + (bi + 1.0) * (hi - lo) / nb;
 }
 
-namespace {
-
-std::vector<double> gauss_kernel(double sigma, int& rad) {
+std::vector<double> gaussian_kernel(double sigma, int& rad) {
   rad = std::max(1, int(std::ceil(4 * sigma)));
   std::vector<double> w(2 * rad + 1);
   double s = 0;
@@ -78,6 +76,8 @@ std::vector<double> gauss_kernel(double sigma, int& rad) {
   for (double& x : w) x /= s;
   return w;
 }
+
+namespace {
 
 // x and y passes of the separable blur on one page (nx*ny floats) in place; borders replicated.
 // Float accumulation (9 taps for sigma 1: rounding ~1e-6 relative, far below any grey step).
@@ -114,7 +114,7 @@ void blur_page_xy(float* page, int nx, int ny, const std::vector<float>& w, int 
 template <typename Emit>
 void smoothed_pages(const Volume& v, double sigma, Emit&& emit) {
   int rad;
-  const std::vector<double> wd = gauss_kernel(sigma, rad);
+  const std::vector<double> wd = gaussian_kernel(sigma, rad);
   const std::vector<float> w(wd.begin(), wd.end());
   const std::size_t plane = std::size_t(v.nx) * v.ny;
   const int chunk = int(std::clamp<std::size_t>((std::size_t(64) << 20) / (plane * sizeof(float)) , 4, 32));

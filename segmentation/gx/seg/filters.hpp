@@ -12,6 +12,10 @@ namespace gx::seg {
 // replicated. Exact for small sigma (used for the synthetic PSF). In place; OpenMP over lines.
 void gaussian_blur(Volume& v, double sigma);
 
+// The sampled, normalised kernel of gaussian_blur: weights w[i + radius], i in [-radius, radius],
+// radius = max(1, ceil(4 sigma)) (returned in `radius`).
+std::vector<double> gaussian_kernel(double sigma, int& radius);
+
 // ITK SmoothingRecursiveGaussianImageFilter (Deriche IIR: cost independent of sigma), in place.
 void itk_smooth(Volume& v, double sigma);
 

@@ -23,17 +23,6 @@ inline double overlap1(double a, double b, double lo, double hi) {
 
 namespace {
 
-// Sampled, normalised Gaussian of gaussian_blur (filters.cpp): same radius, same weights, so that the
-// streamed blur below reproduces it bit for bit.
-std::vector<double> blur_kernel(double sigma, int& rad) {
-  rad = std::max(1, int(std::ceil(4 * sigma)));
-  std::vector<double> w(2 * rad + 1);
-  double s = 0;
-  for (int i = -rad; i <= rad; ++i) s += (w[i + rad] = std::exp(-0.5 * i * i / (sigma * sigma)));
-  for (double& x : w) x /= s;
-  return w;
-}
-
 // The x and y passes of gaussian_blur on one page (n x n), in place, borders replicated.
 void blur_page_xy(float* page, int n, const std::vector<double>& w, int rad) {
   for (int pass = 0; pass < 2; ++pass) {
@@ -179,7 +168,8 @@ void render_synthetic_pages(const Packing& pk, const SynthParams& P, SynthTruth*
   }
   int rad = 0;
   std::vector<double> w;
-  if (P.blur > 0) w = blur_kernel(P.blur, rad);
+  // The kernel of gaussian_blur (filters.cpp), so that the streamed blur reproduces it bit for bit.
+  if (P.blur > 0) w = gaussian_kernel(P.blur, rad);
   // Bead geometry (voxel units of the uncropped volume) and page range.
   const std::size_t nb = pk.size();
   std::vector<double> bcx(nb), bcy(nb), bcz(nb), br(nb);
