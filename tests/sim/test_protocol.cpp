@@ -124,3 +124,34 @@ TEST(Protocol, SameSeedSameThreadsSameTrajectory) {
     expect_same_state(a.system(), b.system());
   }
 }
+
+TEST(Protocol, InitialPackingOverlappingBeyondTheLimitIsRejected) {
+  // A bed made for a slightly wider container overlaps this one's wall: at full stiffness that
+  // blows it apart, so the start is refused (InputError, exit 3) like a setting over the limit.
+  Config c = tiny_config();
+  c.set("material.stiffness_scale=1");
+  const double d = 0.0023, R = 0.005;
+  auto packing = [&](double wall_overlap) {
+    gx::Packing p;
+    p.provenance.input_path = "bed.h5";
+    int id = 0;
+    for (double x : {-0.0025, 0.0}) {
+      p.id.push_back(id++);
+      p.position.push_back(gx::Vec3(x == 0.0 ? R - 0.5 * d + wall_overlap : x, 0.0, 0.5 * d));
+      p.radius.push_back(0.5 * d);
+    }
+    return p;
+  };
+  {
+    Protocol ok(c, scratch("overlap_ok.h5").string(), scratch("overlap_ok.ckpt").string());
+    EXPECT_NO_THROW(ok.start_from_packing(packing(0.002 * d)));  // 0.2 % d: within the 1 % limit
+  }
+  Protocol bad(c, scratch("overlap_bad.h5").string(), scratch("overlap_bad.ckpt").string());
+  try {
+    bad.start_from_packing(packing(0.02 * d));  // 2 % d into the cylinder wall
+    FAIL() << "no error";
+  } catch (const gx::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("overlaps by 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bed.h5"), std::string::npos) << e.what();
+  }
+}

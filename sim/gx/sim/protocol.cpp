@@ -214,6 +214,18 @@ void Protocol::start_from_packing(const Packing& pack) {
     }
   }
   sys_->initialise();
+  // Overlaps beyond the limit release elastic energy that blows the bed apart (e.g. a bed settled in
+  // a slightly wider container, or at a softer stiffness): refuse it, as for the settings.
+  const double overlap = sys_->force_stats().max_overlap;
+  if (overlap > settings_.max_overlap_limit) {
+    std::ostringstream os;
+    os << "the initial packing overlaps by " << overlap / (2 * settings_.particle_radius) * 100
+       << " % of d (limit " << settings_.max_overlap_limit / (2 * settings_.particle_radius) * 100
+       << " %, time.max_overlap_fraction) in the configured container (D = " << 2 * R
+       << " m) at E = " << settings_.system.material.youngs_modulus
+       << " Pa; check container.diameter or relax the packing at a lower stiffness first";
+    throw InputError(pack.provenance.input_path, os.str());
+  }
   state_ = ProtocolState{};
   state_.stage = kPrepare;
   state_.stage_t0 = sys_->time();
