@@ -255,30 +255,21 @@ DistanceMap distance_map(const std::vector<uint8_t>& mask, int nx, int ny, int n
       uint16_t* r = out.d2.data() + std::size_t(line) * nx;
       for (int i = 0; i < nx; ++i) r[i] = m[i] && m[std::max(0, i - 1)] && m[std::min(nx - 1, i + 1)];
     }
-#pragma omp for schedule(static)
-    for (int k = 0; k < nz; ++k) {  // y
-      uint16_t* page = out.d2.data() + std::size_t(k) * plane;
-      std::copy(page, page + nx, prev.begin());
-      for (int j = 0; j < ny; ++j) {
-        uint16_t* r = page + std::size_t(j) * nx;
-        const uint16_t* next = page + std::size_t(std::min(ny - 1, j + 1)) * nx;
+    // 3-row minimum along y or z: `count` rows of nx voxels from `first`, `stride` apart, in place.
+    auto min3_rows = [&](uint16_t* first, std::size_t stride, int count) {
+      std::copy(first, first + nx, prev.begin());
+      for (int q = 0; q < count; ++q) {
+        uint16_t* r = first + std::size_t(q) * stride;
+        const uint16_t* next = first + std::size_t(std::min(count - 1, q + 1)) * stride;
         std::copy(r, r + nx, cur.begin());
         for (int i = 0; i < nx; ++i) r[i] = std::min({prev[i], cur[i], next[i]});
         prev.swap(cur);
       }
-    }
+    };
 #pragma omp for schedule(static)
-    for (int j = 0; j < ny; ++j) {  // z
-      uint16_t* col = out.d2.data() + std::size_t(j) * nx;
-      std::copy(col, col + nx, prev.begin());
-      for (int k = 0; k < nz; ++k) {
-        uint16_t* r = col + std::size_t(k) * plane;
-        const uint16_t* next = col + std::size_t(std::min(nz - 1, k + 1)) * plane;
-        std::copy(r, r + nx, cur.begin());
-        for (int i = 0; i < nx; ++i) r[i] = std::min({prev[i], cur[i], next[i]});
-        prev.swap(cur);
-      }
-    }
+    for (int k = 0; k < nz; ++k) min3_rows(out.d2.data() + std::size_t(k) * plane, nx, ny);  // y
+#pragma omp for schedule(static)
+    for (int j = 0; j < ny; ++j) min3_rows(out.d2.data() + std::size_t(j) * nx, plane, nz);  // z
   }
   // x pass: exact 1D distances (saturated) to the zeros.
 #pragma omp parallel

@@ -270,9 +270,7 @@ void DemSystem::run(long long steps) {
       // Bounds of the displacement since the inner build (the plate's over the step, the lid's
       // exactly dt |v|).
       inner_disp_p_ += dt * std::sqrt(last_vmax2_);
-      const VibratingPlate& b = walls_.bottom;
-      inner_disp_w_ += dt * std::max(b.active ? std::fabs(b.amplitude * b.omega()) : 0.0,
-                                     lid.present ? std::fabs(lid.v) : 0.0);
+      inner_disp_w_ += dt * wall_speed_bound();
     }
   }
 }
