@@ -160,9 +160,10 @@ TEST(ForceKernel, BatchedContactMatchesPerContactLawBitForBit) {
 
 TEST(ForceKernel, RunEqualsRepeatedStepBitForBit) {
   // run(k) fuses the end of each step with the start of the next: it must give exactly the bits
-  // of k separate step() calls (frictional pile on the vibrating plate, walls and lid; 1 and 2
-  // threads).
-  for (int threads : {1, 2}) {
+  // of k separate step() calls (frictional pile on the vibrating plate, walls and lid; 1, 2 and 3
+  // threads). run() integrates each block of rows right after its forces (the band rows of a
+  // thread after the lower threads' force loops), step() in a separate pass after a barrier.
+  for (int threads : {1, 2, 3}) {
   auto make = [threads] {
     const Material m = gx::sim::test::table1(0.6, 0.5, 63e6);
     SystemParams sp = gx::sim::test::params(m, 0.1, 9.8);
@@ -194,7 +195,7 @@ TEST(ForceKernel, RunEqualsRepeatedStepBitForBit) {
   };
   auto a = make(), b = make();
   std::size_t contacts = 0;
-  const int chunk_steps = threads == 1 ? 500 : 60;  // 2 threads: one parallel region per step, slow on shared cores
+  const int chunk_steps = threads == 1 ? 500 : 60;  // threads: one parallel region per step, slow on shared cores
   for (int chunk = 0; chunk < 6; ++chunk) {
     a->run(chunk_steps);
     contacts = std::max(contacts, a->force_stats().contacts);

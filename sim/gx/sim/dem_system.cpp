@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <thread>
 
 #include "gx/errors.hpp"
 #include "gx/sim/contact_batch.hpp"
@@ -170,6 +171,7 @@ void DemSystem::rebalance_partition() {
 
 void DemSystem::refresh_list_state() {
   inner_valid_ = false;
+  ++list_gen_;
   const std::vector<uint32_t>& start = list_.start();
   const std::size_t np = list_.pairs();
   row_.resize(np);
@@ -188,6 +190,25 @@ void DemSystem::refresh_list_state() {
         const double* h = hist_.wall_xi.data() + (static_cast<std::size_t>(w) * n + i) * 3;
         if (h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0) wtouch_[i] |= static_cast<uint8_t>(1u << w);
       }
+}
+
+void DemSystem::update_band() {
+  const std::size_t nt = part_.size() - 1;
+  band_.assign(nt + 1, 0);
+  const std::vector<uint32_t>& start = list_.start();
+  const std::vector<uint32_t>& nbr = list_.neighbours();
+  // Running maximum of the neighbour rows of all rows below part_[t].
+  uint32_t top = 0;
+  std::size_t k = 0;
+  for (std::size_t t = 0; t <= nt; ++t) {
+    const std::size_t k1 = start[part_[t]];
+    for (; k < k1; ++k) top = std::max(top, nbr[k] + 1);
+    const uint32_t lo = part_[t], hi = t < nt ? part_[t + 1] : part_[t];
+    band_[t] = std::min(std::max(top, lo), hi);
+  }
+  band_part_ = part_;
+  band_list_gen_ = list_gen_;
+
 }
 
 void DemSystem::compute_forces(bool advance_history) {
@@ -384,9 +405,9 @@ struct KernelAcc {
 //  2. the contacts, two per SSE2 instruction (contact_batch.hpp; the odd one scalar), accumulated
 //     into buf in list order: the same sums in the same order for any pairing of the lanes.
 //  3. the walls of the block's rows.
-template <TangentialModel TM, bool Mono>
+template <TangentialModel TM, bool Mono, class OnBlock>
 void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double* __restrict buf, KernelAcc& acc,
-                ContactScratch& scratch) {
+                ContactScratch& scratch, OnBlock&& on_block) {
   using batch::Vec3;
   constexpr bool kHist = TM == TangentialModel::history;
   const double* __restrict rp = a.rp;
@@ -800,6 +821,9 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
         }
       }
     }
+    // Rows [b0, b1) are complete: their forces come from rows <= theirs only (half list, j > i),
+    // and no later block reads them.
+    on_block(b0, b1);
     scratch.brow.push_back(static_cast<uint32_t>(b0));
     // Weights relative to a contact: most list pairs are skipped by the inner list, so a pair
     // or row counts little (the count must not depend on the inner list: see rebalance_partition).
@@ -881,7 +905,7 @@ void DemSystem::compute_forces_impl(double dth) {
   const bool check = reference.size() == 3 * n;
 #if GX_SIM_HAVE_D2
   // The usual pass of a run (below): reads and writes the records only.
-  const bool sse_fused = Mono && kick && fuse && check && write_rec && nt <= 2;
+  const bool sse_fused = Mono && kick && fuse && check && write_rec;
 #else
   const bool sse_fused = false;
 #endif
@@ -894,6 +918,19 @@ void DemSystem::compute_forces_impl(double dth) {
   double* recv = rec_v(rec_, n);
   const double m0 = n ? p_.mass[0] : 0.0, im0 = n ? p_.inv_mass[0] : 0.0, ii0 = n ? p_.inv_inertia[0] : 0.0;
 
+  // Block-fused integration (the usual pass of a run): each thread integrates its rows right after
+  // the force loop has finished their block, while their records and force buffers are still in
+  // L1/L2, instead of one more pass over all particles after a barrier (that pass streamed ~300
+  // bytes per particle from L3 and was a quarter of a step). Thread t's rows [part_[t], band_[t])
+  // wait until the lower threads have finished their force loops.
+  if (sse_fused && (band_part_ != part_ || band_list_gen_ != list_gen_)) update_band();
+  if (force_done_n_ < nt) {
+    force_done_.reset(new std::atomic<int>[static_cast<std::size_t>(nt)]);
+    force_done_n_ = nt;
+  }
+  for (int u = 0; u < nt; ++u) force_done_[u].store(0, std::memory_order_relaxed);
+  std::vector<double*> buf_ptrs(static_cast<std::size_t>(nt));
+  for (int u = 0; u < nt; ++u) buf_ptrs[static_cast<std::size_t>(u)] = tbuf_[static_cast<std::size_t>(u)].data();
   int inner_lost = 0;
 #pragma omp parallel num_threads(nt) if (nt > 1)
   {
@@ -915,30 +952,10 @@ void DemSystem::compute_forces_impl(double dth) {
         u[6] = mass[li]; u[7] = 0.0;
       }
     }
-    // Same static row partition as `omp for schedule(static)` (contiguous blocks in thread order)
-    // for the per-particle pass; the contact rows by the cost-balanced partition.
-    const std::size_t chunk = n / static_cast<std::size_t>(tn), extra = n % static_cast<std::size_t>(tn);
-    const std::size_t ut = static_cast<std::size_t>(t);
-    const std::size_t begin = ut * chunk + std::min(ut, extra);
-    const std::size_t end = begin + chunk + (ut < extra ? 1 : 0);
-    KernelAcc acc;
-    if (tn == nt) {
-      force_rows<TM, Mono>(ka, part_[ut], part_[ut + 1], buf.data(), acc, tscratch_[t]);
-    } else {
-      // Fewer threads than asked for (OpenMP may do that): static rows, and no inner list (its
-      // per-thread parts belong to the partition).
-      KernelArgs kt = ka;
-      kt.inner_mode = 0;
-      force_rows<TM, Mono>(kt, begin, end, buf.data(), acc, tscratch_[t]);
-#pragma omp atomic write
-      inner_lost = 1;
-    }
-    tlid_[t] = acc.lidf;
-    tmax_[t] = acc.maxov;
-    tcontacts_[t] = acc.contacts;
-#pragma omp barrier
-    // Reduction in thread order (deterministic), plus gravity and the settling damping; each
-    // buffer entry is cleared once read.
+    const bool block_fused = sse_fused && tn == nt;
+    // Reduction in thread order (deterministic), plus gravity and the settling damping, and the
+    // kicks; each buffer entry is cleared once read. Rows [r0, r1); buffers [u0, u1] (the others
+    // are zero for these rows: adding +0 changes no sum, so the bits do not depend on the set).
     double* Fx = p_.fx.data(); double* Fy = p_.fy.data(); double* Fz = p_.fz.data();
     double* Tx = p_.tx.data(); double* Ty = p_.ty.data(); double* Tz = p_.tz.data();
     const double* mass = p_.mass.data();
@@ -948,88 +965,237 @@ void DemSystem::compute_forces_impl(double dth) {
     constexpr int kComp = kRot ? 6 : 3;
     double* X = p_.x.data(); double* Y = p_.y.data(); double* Z = p_.z.data();
     double moved2 = 0.0, vmax2 = 0.0, vsum = 0.0;
-    // Rows of this thread in the loop below: the same static partition.
 #if GX_SIM_HAVE_D2
-    // The usual case of a run (kick, fused next half step, list check, records, one or two
-    // threads, monodisperse) two particles per instruction: the same operations as the scalar
-    // loop below, lane by lane.
-    std::size_t i_from = begin;
-    if (sse_fused) {
-      using batch::D2;
-      const double* b0p = tbuf_[0].data();
-      const double* b1p = nt == 2 ? tbuf_[1].data() : nullptr;
-      const D2 zero2 = _mm_setzero_pd();
-      const D2 vm = batch::splat<D2>(visc * m0), mg = batch::splat<D2>(m0 * g);
-      const D2 a2 = batch::splat<D2>(dtf * im0), bb2 = batch::splat<D2>(dtf * ii0), dt2 = batch::splat<D2>(dt);
-      __m128d mv = _mm_setzero_pd(), vm2 = _mm_setzero_pd();
-      D2 vs2 = zero2;  // NaN-propagating sum of |v|^2 (max drops NaN)
-      // Components c of particles i, i + 1 of an AoS buffer with stride 6.
-      // Components of particles i, i + 1 of an AoS buffer with stride 6, transposed from three
-      // two-double loads per particle.
-      auto comps = [](const double* b, std::size_t i, D2 out[6]) __attribute__((always_inline)) {
-        const double* p0 = b + kBuf * i;
-        const double* p1 = p0 + kBuf;
-        for (int h = 0; h < kComp; h += 2) {
-          const __m128d a = _mm_loadu_pd(p0 + h), c = _mm_loadu_pd(p1 + h);
-          out[h] = _mm_unpacklo_pd(a, c);
-          out[h + 1] = _mm_unpackhi_pd(a, c);
-        }
-      };
-      for (; i_from + 2 <= end; i_from += 2) {
-        const std::size_t i = i_from;
-        D2 s2[6], c0[6], c1[6];
-        comps(b0p, i, c0);
-        if (b1p) comps(b1p, i, c1);
-        for (int c = 0; c < kComp; ++c) {
-          s2[c] = zero2 + c0[c];
-          if (b1p) s2[c] = s2[c] + c1[c];
-        }
-        for (int u = 0; u < nt; ++u) {
-          double* b = tbuf_[u].data() + kBuf * i;
-          for (int c = 0; c < 12; ++c) b[c] = 0.0;
-        }
-        // State from the records (current: rec_fresh_ or packed above), not the arrays: the
-        // arrays are written back once per run() (sync_arrays_from_records) — half the traffic.
-        double* q0 = recp + kRecP * i;
-        double* q1 = q0 + kRecP;
-        double* u0 = recv + kRecV * i;
-        double* u1 = u0 + kRecV;
-        const __m128d va = _mm_load_pd(u0), vb = _mm_load_pd(u1), vc = _mm_load_pd(u0 + 2), vd = _mm_load_pd(u1 + 2);
-        D2 vx = _mm_unpacklo_pd(va, vb), vy = _mm_unpackhi_pd(va, vb), vz = _mm_unpacklo_pd(vc, vd);
-        const D2 fx = s2[0] - vm * vx, fy = s2[1] - vm * vy, fz = s2[2] - vm * vz - mg;
-        vx = vx + a2 * fx; vy = vy + a2 * fy; vz = vz + a2 * fz;
-        vx = vx + a2 * fx; vy = vy + a2 * fy; vz = vz + a2 * fz;
-        const D2 v2 = vx * vx + vy * vy + vz * vz;
-        vm2 = _mm_max_pd(v2.v, vm2);
-        vs2 = vs2 + v2;
-        const __m128d pa = _mm_load_pd(q0), pb = _mm_load_pd(q1);
-        const D2 x = D2(_mm_unpacklo_pd(pa, pb)) + dt2 * vx, y = D2(_mm_unpackhi_pd(pa, pb)) + dt2 * vy,
-                 z = D2(_mm_unpacklo_pd(_mm_load_sd(q0 + 2), _mm_load_sd(q1 + 2))) + dt2 * vz;
-        D2 wx = zero2, wy = zero2, wz = zero2;
-        if constexpr (kRot) {
-          const D2 tx = s2[3], ty = s2[4], tz = s2[5];
-          const __m128d we = _mm_load_pd(u0 + 4), wf = _mm_load_pd(u1 + 4);
-          wx = D2(_mm_unpackhi_pd(vc, vd)) + bb2 * tx;
-          wy = D2(_mm_unpacklo_pd(we, wf)) + bb2 * ty;
-          wz = D2(_mm_unpackhi_pd(we, wf)) + bb2 * tz;
-          wx = wx + bb2 * tx; wy = wy + bb2 * ty; wz = wz + bb2 * tz;
-        }
-        const double* r = ref + 3 * i;  // x0 y0 z0 x1 y1 z1
-        const __m128d r01 = _mm_loadu_pd(r), r23 = _mm_loadu_pd(r + 2), r45 = _mm_loadu_pd(r + 4);
-        const D2 dx = x - D2(_mm_shuffle_pd(r01, r23, 2)), dy = y - D2(_mm_shuffle_pd(r01, r45, 1)),
-                 dz = z - D2(_mm_shuffle_pd(r23, r45, 2));
-        const D2 d2 = dx * dx + dy * dy + dz * dz;
-        mv = _mm_max_pd(d2.v, mv);  // NaN-safe as std::max(moved2, d2): keeps moved2
-        _mm_store_pd(q0, _mm_unpacklo_pd(x.v, y.v)); _mm_store_pd(q1, _mm_unpackhi_pd(x.v, y.v));
-        _mm_storel_pd(q0 + 2, z.v); _mm_storeh_pd(q1 + 2, z.v);
-        _mm_store_pd(u0, _mm_unpacklo_pd(vx.v, vy.v)); _mm_store_pd(u1, _mm_unpackhi_pd(vx.v, vy.v));
-        if constexpr (kRot) {
-          _mm_store_pd(u0 + 2, _mm_unpacklo_pd(vz.v, wx.v)); _mm_store_pd(u1 + 2, _mm_unpackhi_pd(vz.v, wx.v));
-          _mm_store_pd(u0 + 4, _mm_unpacklo_pd(wy.v, wz.v)); _mm_store_pd(u1 + 4, _mm_unpackhi_pd(wy.v, wz.v));
+    using batch::D2;
+    const D2 zero2 = _mm_setzero_pd();
+    const D2 vm = batch::splat<D2>(visc * m0), mg = batch::splat<D2>(m0 * g);
+    const D2 a2 = batch::splat<D2>(dtf * im0), bb2 = batch::splat<D2>(dtf * ii0), dt2 = batch::splat<D2>(dt);
+    __m128d mv = _mm_setzero_pd(), vm2 = _mm_setzero_pd();
+    D2 vs2 = zero2;  // NaN-propagating sum of |v|^2 (max drops NaN)
+#endif
+    double* const* bufs = buf_ptrs.data();
+    auto integrate_rows = [&](std::size_t r0, std::size_t r1, int u0, int u1) __attribute__((always_inline)) {
+      std::size_t i_from = r0;
+#if GX_SIM_HAVE_D2
+      // The usual case of a run (kick, fused next half step, list check, records, monodisperse)
+      // two particles per instruction: the same operations as the scalar loop below, lane by lane.
+      if (sse_fused) {
+        // Everything the loop reads as locals: this lambda runs out of line (called from the force
+        // loop), where captured values may alias the stores below as far as the compiler knows, and
+        // would be reloaded (and the accumulators stored) for every particle.
+        __m128d mv_l = mv, vm2_l = vm2;
+        D2 vs2_l = vs2;
+        const D2 zero_l = zero2, vm_l = vm, mg_l = mg, a2_l = a2, bb2_l = bb2, dt2_l = dt2;
+        double* const recp_l = recp;
+        double* const recv_l = recv;
+        const double* const ref_l = ref;
+        // Components of particles i, i + 1 of an AoS buffer with stride 6, transposed from three
+        // two-double loads per particle, added to s2; the buffer's entries are cleared.
+        auto add_comps = [&](double* b, std::size_t i, D2 s2[6]) __attribute__((always_inline)) {
+          double* p0 = b + kBuf * i;
+          double* p1 = p0 + kBuf;
+          for (int h = 0; h < kComp; h += 2) {
+            const __m128d a = _mm_loadu_pd(p0 + h), c = _mm_loadu_pd(p1 + h);
+            s2[h] = s2[h] + D2(_mm_unpacklo_pd(a, c));
+            s2[h + 1] = s2[h + 1] + D2(_mm_unpackhi_pd(a, c));
+          }
+          for (int c = 0; c < 12; ++c) p0[c] = 0.0;
+        };
+        auto pair = [&](std::size_t i, const D2 s2[6]) __attribute__((always_inline)) {
+          // State from the records (current: rec_fresh_ or packed above), not the arrays: the
+          // arrays are written back once per run() (sync_arrays_from_records) — half the traffic.
+          double* q0 = recp_l + kRecP * i;
+          double* q1 = q0 + kRecP;
+          double* u0p = recv_l + kRecV * i;
+          double* u1p = u0p + kRecV;
+          const __m128d va = _mm_load_pd(u0p), vb = _mm_load_pd(u1p), vc = _mm_load_pd(u0p + 2), vd = _mm_load_pd(u1p + 2);
+          D2 vx = _mm_unpacklo_pd(va, vb), vy = _mm_unpackhi_pd(va, vb), vz = _mm_unpacklo_pd(vc, vd);
+          const D2 fx = s2[0] - vm_l * vx, fy = s2[1] - vm_l * vy, fz = s2[2] - vm_l * vz - mg_l;
+          vx = vx + a2_l * fx; vy = vy + a2_l * fy; vz = vz + a2_l * fz;
+          vx = vx + a2_l * fx; vy = vy + a2_l * fy; vz = vz + a2_l * fz;
+          const D2 v2 = vx * vx + vy * vy + vz * vz;
+          vm2_l = _mm_max_pd(v2.v, vm2_l);
+          vs2_l = vs2_l + v2;
+          const __m128d pa = _mm_load_pd(q0), pb = _mm_load_pd(q1);
+          const D2 x = D2(_mm_unpacklo_pd(pa, pb)) + dt2_l * vx, y = D2(_mm_unpackhi_pd(pa, pb)) + dt2_l * vy,
+                   z = D2(_mm_unpacklo_pd(_mm_load_sd(q0 + 2), _mm_load_sd(q1 + 2))) + dt2_l * vz;
+          D2 wx = zero_l, wy = zero_l, wz = zero_l;
+          if constexpr (kRot) {
+            const D2 tx = s2[3], ty = s2[4], tz = s2[5];
+            const __m128d we = _mm_load_pd(u0p + 4), wf = _mm_load_pd(u1p + 4);
+            wx = D2(_mm_unpackhi_pd(vc, vd)) + bb2_l * tx;
+            wy = D2(_mm_unpacklo_pd(we, wf)) + bb2_l * ty;
+            wz = D2(_mm_unpackhi_pd(we, wf)) + bb2_l * tz;
+            wx = wx + bb2_l * tx; wy = wy + bb2_l * ty; wz = wz + bb2_l * tz;
+          }
+          const double* r = ref_l + 3 * i;  // x0 y0 z0 x1 y1 z1
+          const __m128d r01 = _mm_loadu_pd(r), r23 = _mm_loadu_pd(r + 2), r45 = _mm_loadu_pd(r + 4);
+          const D2 dx = x - D2(_mm_shuffle_pd(r01, r23, 2)), dy = y - D2(_mm_shuffle_pd(r01, r45, 1)),
+                   dz = z - D2(_mm_shuffle_pd(r23, r45, 2));
+          const D2 d2 = dx * dx + dy * dy + dz * dz;
+          mv_l = _mm_max_pd(d2.v, mv_l);  // NaN-safe as std::max(moved2, d2): keeps moved2
+          _mm_store_pd(q0, _mm_unpacklo_pd(x.v, y.v)); _mm_store_pd(q1, _mm_unpackhi_pd(x.v, y.v));
+          _mm_storel_pd(q0 + 2, z.v); _mm_storeh_pd(q1 + 2, z.v);
+          _mm_store_pd(u0p, _mm_unpacklo_pd(vx.v, vy.v)); _mm_store_pd(u1p, _mm_unpackhi_pd(vx.v, vy.v));
+          if constexpr (kRot) {
+            _mm_store_pd(u0p + 2, _mm_unpacklo_pd(vz.v, wx.v)); _mm_store_pd(u1p + 2, _mm_unpackhi_pd(vz.v, wx.v));
+            _mm_store_pd(u0p + 4, _mm_unpacklo_pd(wy.v, wz.v)); _mm_store_pd(u1p + 4, _mm_unpackhi_pd(wy.v, wz.v));
+          } else {
+            _mm_storel_pd(u0p + 2, vz.v); _mm_storeh_pd(u1p + 2, vz.v);
+          }
+        };
+        if (u0 == u1) {
+          // One buffer holds every force on these rows (the usual case: all but the band rows).
+          double* const b = bufs[u0];
+          for (; i_from + 2 <= r1; i_from += 2) {
+            D2 s2[6] = {zero_l, zero_l, zero_l, zero_l, zero_l, zero_l};
+            add_comps(b, i_from, s2);
+            pair(i_from, s2);
+          }
         } else {
-          _mm_storel_pd(u0 + 2, vz.v); _mm_storeh_pd(u1 + 2, vz.v);
+          for (; i_from + 2 <= r1; i_from += 2) {
+            D2 s2[6] = {zero_l, zero_l, zero_l, zero_l, zero_l, zero_l};
+            for (int u = u0; u <= u1; ++u) add_comps(bufs[u], i_from, s2);
+            pair(i_from, s2);
+          }
+        }
+        mv = mv_l;
+        vm2 = vm2_l;
+        vs2 = vs2_l;
+      }
+#endif
+      for (std::size_t i = i_from; i < r1; ++i) {
+        // Each value is loaded and stored once (the arrays may alias as far as the compiler knows).
+        double s[6] = {0, 0, 0, 0, 0, 0};
+        for (int u = u0; u <= u1; ++u) {
+          double* b = bufs[u] + kBuf * i;
+          for (int c = 0; c < kComp; ++c) {
+            s[c] += b[c];
+            b[c] = 0.0;
+          }
+        }
+        const double m = Mono ? m0 : mass[i];
+        // The state: from the records in the SSE case (the arrays are stale there), else the arrays.
+        double vx, vy, vz, wx0 = 0, wy0 = 0, wz0 = 0, x0, y0, z0;
+        if (sse_fused) {
+          const double* q = recp + kRecP * i;
+          const double* u = recv + kRecV * i;
+          x0 = q[0]; y0 = q[1]; z0 = q[2];
+          vx = u[0]; vy = u[1]; vz = u[2];
+          if constexpr (kRot) {
+            wx0 = u[3]; wy0 = u[4]; wz0 = u[5];
+          }
+        } else {
+          x0 = X[i]; y0 = Y[i]; z0 = Z[i];
+          vx = vxm[i]; vy = vym[i]; vz = vzm[i];
+          if constexpr (kRot) {
+            wx0 = wxm[i]; wy0 = wym[i]; wz0 = wzm[i];
+          }
+        }
+        const double fx = s[0] - visc * m * vx;
+        const double fy = s[1] - visc * m * vy;
+        const double fz = s[2] - visc * m * vz - m * g;
+        const double tx = s[3], ty = s[4], tz = s[5];
+        if (!sse_fused) {
+          Fx[i] = fx; Fy[i] = fy; Fz[i] = fz;
+          if constexpr (kRot) {
+            Tx[i] = tx; Ty[i] = ty; Tz[i] = tz;
+          }
+        }
+        if (kick) {
+          // Second half of velocity Verlet (dem_system.hpp), fused here to save a pass.
+          const double a = dtf * (Mono ? im0 : inv_mass[i]);
+          vx += a * fx; vy += a * fy; vz += a * fz;
+          double wx = 0, wy = 0, wz = 0, b = 0;
+          if constexpr (kRot) {
+            b = dtf * (Mono ? ii0 : inv_inertia[i]);
+            wx = wx0 + b * tx; wy = wy0 + b * ty; wz = wz0 + b * tz;
+          }
+          if (fuse) {
+            // First half of the next step (integrate_first_half), with the same a, b, F, T.
+            vx += a * fx; vy += a * fy; vz += a * fz;
+            const double v2 = vx * vx + vy * vy + vz * vz;
+            vmax2 = std::max(vmax2, v2);
+            vsum += v2;
+            const double x = x0 + dt * vx, y = y0 + dt * vy, z = z0 + dt * vz;
+            if (!sse_fused) {
+              X[i] = x; Y[i] = y; Z[i] = z;
+            }
+            if constexpr (kRot) {
+              wx += b * tx; wy += b * ty; wz += b * tz;
+            }
+            if (check) {
+              const double dx = x - ref[3 * i], dy = y - ref[3 * i + 1], dz = z - ref[3 * i + 2];
+              moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
+            }
+            if (write_rec) {
+              double* q = recp + kRecP * i;
+              q[0] = x; q[1] = y; q[2] = z;
+              double* u = recv + kRecV * i;
+              u[0] = vx; u[1] = vy; u[2] = vz;
+              if constexpr (kRot) {
+                u[3] = wx; u[4] = wy; u[5] = wz;
+              }
+            }
+          }
+          if (!sse_fused) {
+            vxm[i] = vx; vym[i] = vy; vzm[i] = vz;
+            if constexpr (kRot) {
+              wxm[i] = wx; wym[i] = wy; wzm[i] = wz;
+            }
+          }
         }
       }
+    };
+    KernelAcc acc;
+    if (block_fused) {
+      const std::size_t lo = part_[t], hi = part_[t + 1], band = band_[t];
+      force_rows<TM, Mono>(ka, lo, hi, buf.data(), acc, tscratch_[t], [&](std::size_t b0, std::size_t b1) {
+        const std::size_t r0 = std::max(b0, band);
+        if (r0 < b1) integrate_rows(r0, b1, t, t);
+      });
+      force_done_[t].store(1, std::memory_order_release);
+      if (band > lo) {
+        for (int u = 0; u < t; ++u)
+          for (int spins = 0; force_done_[u].load(std::memory_order_acquire) == 0; ++spins) {
+            // More threads than free cores: let the awaited thread run.
+            if (spins >= 4000) std::this_thread::yield();
+            else _mm_pause();
+          }
+        integrate_rows(lo, band, 0, t);
+      }
+    } else {
+      auto no_block = [](std::size_t, std::size_t) {};
+      if (tn == nt) {
+        force_rows<TM, Mono>(ka, part_[t], part_[t + 1], buf.data(), acc, tscratch_[t], no_block);
+      } else {
+        // Fewer threads than asked for (OpenMP may do that): static rows, and no inner list (its
+        // per-thread parts belong to the partition).
+        const std::size_t chunk = n / static_cast<std::size_t>(tn), extra = n % static_cast<std::size_t>(tn);
+        const std::size_t ut = static_cast<std::size_t>(t);
+        const std::size_t begin = ut * chunk + std::min(ut, extra);
+        const std::size_t end = begin + chunk + (ut < extra ? 1 : 0);
+        KernelArgs kt = ka;
+        kt.inner_mode = 0;
+        force_rows<TM, Mono>(kt, begin, end, buf.data(), acc, tscratch_[t], no_block);
+#pragma omp atomic write
+        inner_lost = 1;
+      }
+    }
+    tlid_[t] = acc.lidf;
+    tmax_[t] = acc.maxov;
+    tcontacts_[t] = acc.contacts;
+    if (!block_fused) {
+#pragma omp barrier
+      // Rows of this thread: the static partition of `omp for schedule(static)`, all buffers.
+      const std::size_t chunk = n / static_cast<std::size_t>(tn), extra = n % static_cast<std::size_t>(tn);
+      const std::size_t ut = static_cast<std::size_t>(t);
+      const std::size_t begin = ut * chunk + std::min(ut, extra);
+      const std::size_t end = begin + chunk + (ut < extra ? 1 : 0);
+      integrate_rows(begin, end, 0, nt - 1);
+    }
+#if GX_SIM_HAVE_D2
+    if (sse_fused) {
       double mvs[2];
       _mm_storeu_pd(mvs, mv);
       moved2 = std::max(moved2, mvs[0]);
@@ -1039,69 +1205,7 @@ void DemSystem::compute_forces_impl(double dth) {
       _mm_storeu_pd(mvs, vs2.v);
       vsum += mvs[0] + mvs[1];
     }
-#else
-    std::size_t i_from = begin;
 #endif
-    for (std::size_t i = i_from; i < end; ++i) {
-      // Each value is loaded and stored once (the arrays may alias as far as the compiler knows).
-      double s[6] = {0, 0, 0, 0, 0, 0};
-      for (int u = 0; u < nt; ++u) {
-        double* b = tbuf_[u].data() + kBuf * i;
-        for (int c = 0; c < kComp; ++c) {
-          s[c] += b[c];
-          b[c] = 0.0;
-        }
-      }
-      const double m = Mono ? m0 : mass[i];
-      double vx = vxm[i], vy = vym[i], vz = vzm[i];
-      const double fx = s[0] - visc * m * vx;
-      const double fy = s[1] - visc * m * vy;
-      const double fz = s[2] - visc * m * vz - m * g;
-      Fx[i] = fx; Fy[i] = fy; Fz[i] = fz;
-      const double tx = s[3], ty = s[4], tz = s[5];
-      if constexpr (kRot) {
-        Tx[i] = tx; Ty[i] = ty; Tz[i] = tz;
-      }
-      if (kick) {
-        // Second half of velocity Verlet (dem_system.hpp), fused here to save a pass.
-        const double a = dtf * (Mono ? im0 : inv_mass[i]);
-        vx += a * fx; vy += a * fy; vz += a * fz;
-        double wx = 0, wy = 0, wz = 0, b = 0;
-        if constexpr (kRot) {
-          b = dtf * (Mono ? ii0 : inv_inertia[i]);
-          wx = wxm[i] + b * tx; wy = wym[i] + b * ty; wz = wzm[i] + b * tz;
-        }
-        if (fuse) {
-          // First half of the next step (integrate_first_half), with the same a, b, F, T.
-          vx += a * fx; vy += a * fy; vz += a * fz;
-          const double v2 = vx * vx + vy * vy + vz * vz;
-          vmax2 = std::max(vmax2, v2);
-          vsum += v2;
-          const double x = X[i] + dt * vx, y = Y[i] + dt * vy, z = Z[i] + dt * vz;
-          X[i] = x; Y[i] = y; Z[i] = z;
-          if constexpr (kRot) {
-            wx += b * tx; wy += b * ty; wz += b * tz;
-          }
-          if (check) {
-            const double dx = x - ref[3 * i], dy = y - ref[3 * i + 1], dz = z - ref[3 * i + 2];
-            moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
-          }
-          if (write_rec) {
-            double* q = recp + kRecP * i;
-            q[0] = x; q[1] = y; q[2] = z;
-            double* u = recv + kRecV * i;
-            u[0] = vx; u[1] = vy; u[2] = vz;
-            if constexpr (kRot) {
-              u[3] = wx; u[4] = wy; u[5] = wz;
-            }
-          }
-        }
-        vxm[i] = vx; vym[i] = vy; vzm[i] = vz;
-        if constexpr (kRot) {
-          wxm[i] = wx; wym[i] = wy; wzm[i] = wz;
-        }
-      }
-    }
     tmoved_[t] = moved2;
     tvmax2_[t] = vsum == vsum ? vmax2 : std::numeric_limits<double>::infinity();
   }

@@ -18,6 +18,8 @@
 // Units SI; lab frame (z up, origin at the bottom plate's rest position on the axis).
 #pragma once
 #include <vector>
+#include <atomic>
+#include <memory>
 
 #include "gx/sim/contact_history.hpp"
 #include "gx/sim/contact_model.hpp"
@@ -154,6 +156,15 @@ class DemSystem {
   std::vector<double> tvmax2_;
   int inner_mode_ = 0;              // of the current evaluation: 0 off, 1 build, 2 use
   long long inner_builds_ = 0, inner_uses_ = 0;
+  // Block-fused integration (compute_forces_impl): rows [part_[t], band_[t]) of thread t are the
+  // neighbours of lower threads' rows (they get forces from those threads, who also read their
+  // positions); the thread integrates them last, once every lower thread has finished its force
+  // loop. band_ belongs to part_ and the list (list_gen_).
+  void update_band();
+  std::vector<uint32_t> band_, band_part_;
+  unsigned long long list_gen_ = 0, band_list_gen_ = ~0ULL;
+  std::unique_ptr<std::atomic<int>[]> force_done_;
+  int force_done_n_ = 0;
 };
 
 }  // namespace gx::sim
