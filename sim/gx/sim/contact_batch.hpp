@@ -122,18 +122,35 @@ struct ContactOut {
   T delta;
 };
 
-// One contact (or two, T = D2) in touch: r^2 = |d|^2 < (r_i + r_j)^2. reff, dn, dt: the pair's R*
-// and damping prefactors (damping_prefactors()); bc: batch_coefficients(). Same arithmetic as
-// dem_system's former per-contact loop plus hertz_contact<TM>.
-template <TangentialModel TM, class T>
-GX_SIM_INLINE ContactOut<T> contact(const BatchCoefficients& bc, Vec3<T> d, T rsq, T ri, T rj, Vec3<T> vr, Vec3<T> wi,
-                             Vec3<T> wj, T reff, T dn, T dtp, T dth, Vec3<T>& xi) {
-  const T one = splat<T>(1.0), half = splat<T>(0.5);
+// The geometry of a contact in touch: e_n (from i's contact partner towards i), the overlap delta,
+// sqrt(R* delta) and its square root (the damping's (R* delta)^(1/4)).
+template <class T>
+struct ContactGeometry {
+  Vec3<T> en;
+  T delta, sqrtval, quarter;
+};
+// Sphere-sphere: d = x_i - x_j, r^2 = |d|^2 < (r_i + r_j)^2.
+template <class T>
+GX_SIM_INLINE ContactGeometry<T> pair_geometry(Vec3<T> d, T rsq, T ri, T rj, T reff) {
+  const T one = splat<T>(1.0);
   const T r = vsqrt(rsq), rinv = one / r;
-  const T delta = (ri + rj) - r;
-  const Vec3<T> en{d.x * rinv, d.y * rinv, d.z * rinv};
-  const T sqrtval = vsqrt(reff * delta);
-  const T quarter = vsqrt(sqrtval);
+  ContactGeometry<T> g;
+  g.delta = (ri + rj) - r;
+  g.en = {d.x * rinv, d.y * rinv, d.z * rinv};
+  g.sqrtval = vsqrt(reff * g.delta);
+  g.quarter = vsqrt(g.sqrtval);
+  return g;
+}
+
+// The force of one contact (or two, T = D2; four, T = D4) from its geometry: hertz_contact<TM> of
+// contact_model.hpp operation for operation (so the same bits), for spheres and walls alike.
+// cri, crj: the contact radii r - delta / 2 (torques c_i (e_n x F_t), c_j (e_n x F_t)); wr:
+// c_i w_i + c_j w_j (a wall: c_i w_i); dn, dtp: the damping prefactors (damping_prefactors()).
+template <TangentialModel TM, class T>
+GX_SIM_INLINE ContactOut<T> contact_force(const BatchCoefficients& bc, const ContactGeometry<T>& g, T cri, T crj,
+                                          Vec3<T> vr, Vec3<T> wr, T dn, T dtp, T dth, Vec3<T>& xi) {
+  const T delta = g.delta, sqrtval = g.sqrtval, quarter = g.quarter;
+  const Vec3<T> en = g.en;
   const T kn = splat<T>(bc.kn_c) * sqrtval;
   const T gamman = dn * quarter;
   const T vn = vr.x * en.x + vr.y * en.y + vr.z * en.z;
@@ -144,8 +161,6 @@ GX_SIM_INLINE ContactOut<T> contact(const BatchCoefficients& bc, Vec3<T> d, T rs
   o.delta = delta;
   o.f = {fn * en.x, fn * en.y, fn * en.z};
   if constexpr (TM == TangentialModel::history) {
-    const T cri = ri - half * delta, crj = rj - half * delta;
-    const Vec3<T> wr{cri * wi.x + crj * wj.x, cri * wi.y + crj * wj.y, cri * wi.z + crj * wj.z};
     const T vt0 = vr.x - vn * en.x, vt1 = vr.y - vn * en.y, vt2 = vr.z - vn * en.z;
     const T vtr0 = vt0 + (en.y * wr.z - en.z * wr.y);
     const T vtr1 = vt1 + (en.z * wr.x - en.x * wr.z);
@@ -189,13 +204,29 @@ GX_SIM_INLINE ContactOut<T> contact(const BatchCoefficients& bc, Vec3<T> d, T rs
     o.ti = {cri * tq0, cri * tq1, cri * tq2};
     o.tj = {crj * tq0, crj * tq1, crj * tq2};
   } else {
-    (void)wi;
-    (void)wj;
+    (void)cri;
+    (void)crj;
+    (void)wr;
     (void)dtp;
     (void)dth;
     (void)xi;
   }
   return o;
+}
+
+// One sphere-sphere contact (or two, T = D2; four, T = D4) in touch: r^2 = |d|^2 < (r_i + r_j)^2.
+// reff: the pair's R*. Same arithmetic as dem_system's former per-contact loop plus
+// hertz_contact<TM>.
+template <TangentialModel TM, class T>
+GX_SIM_INLINE ContactOut<T> contact(const BatchCoefficients& bc, Vec3<T> d, T rsq, T ri, T rj, Vec3<T> vr, Vec3<T> wi,
+                                    Vec3<T> wj, T reff, T dn, T dtp, T dth, Vec3<T>& xi) {
+  const ContactGeometry<T> g = pair_geometry<T>(d, rsq, ri, rj, reff);
+  const T half = splat<T>(0.5);
+  const T cri = ri - half * g.delta, crj = rj - half * g.delta;
+  Vec3<T> wr{};
+  if constexpr (TM == TangentialModel::history)
+    wr = {cri * wi.x + crj * wj.x, cri * wi.y + crj * wj.y, cri * wi.z + crj * wj.z};
+  return contact_force<TM, T>(bc, g, cri, crj, vr, wr, dn, dtp, dth, xi);
 }
 
 // R* = r_i r_j / (r_i + r_j) and the damping prefactors of m* = m_i m_j / (m_i + m_j), as

@@ -381,7 +381,7 @@ struct KernelArgs {
   std::size_t n;
   ContactModelSpec spec;
   PairCoefficients pp, pw;
-  batch::BatchCoefficients bpp;
+  batch::BatchCoefficients bpp, bpw;
   DampingPrefactors dp_pp, dp_pw;
   double reff_pp, dth;
   int inner_mode;  // 0: test every list pair; 1: and build the inner list; 2: test the inner list
@@ -742,14 +742,24 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
         }
         if (inner_mode == 1) wblock[blk + 1] = static_cast<uint32_t>(nwi);
       }
+      // 3a. The touching walls of those rows as a list (per row: bottom, cylinder, lid, the order
+      // of the sums in 3c); the history of a wall no longer touched is reset.
+      if (scratch.wc_i.size() < 3 * nw + 2) {
+        const std::size_t m = 3 * std::max<std::size_t>(nw, b1 - b0) + 2;
+        scratch.wc_i.resize(m);
+        scratch.wc_w.resize(m);
+        scratch.wc_g.resize(8 * m);
+        scratch.wc_out.resize(6 * m);
+      }
+      uint32_t* __restrict wc_i = scratch.wc_i.data();
+      uint8_t* __restrict wc_w = scratch.wc_w.data();
+      double* __restrict wc_g = scratch.wc_g.data();  // delta ex ey ez vwall_z dn dt pad
+      double* __restrict wc_out = scratch.wc_out.data();  // fx fy fz c_i (e_n x F_t)
+      std::size_t nwc = 0;
       for (std::size_t c2 = 0; c2 < nw; ++c2) {
         const std::size_t i = wlist[c2];
         const double* ri_rec = rp + kRecP * i;
         const double xi_ = ri_rec[0], yi_ = ri_rec[1], zi_ = ri_rec[2], ri = ri_rec[3];
-        const double* ui = rv + kRecV * i;
-        const double vxi = ui[0], vyi = ui[1], vzi = ui[2];
-        const double wxi_ = ui[3], wyi = ui[4], wzi = ui[5], mi = ui[6];
-        double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
         uint8_t flags = 0;
         auto forget = [&](int w) {
           if constexpr (kHist) {
@@ -759,31 +769,23 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
             }
           }
         };
-        auto wall = [&](int w, double delta, const double en[3], double vwall_z) __attribute__((always_inline)) {
-          double* h = wxi + (static_cast<std::size_t>(w) * n + i) * 3;
-          const double vr[3] = {vxi, vyi, vzi - vwall_z};
-          const double cri = ri - 0.5 * delta;
-          const double wr[3] = {cri * wxi_, cri * wyi, cri * wzi};
-          double f[3], tq[3];
-          DampingPrefactors dp = dp_pw;
-          if constexpr (!Mono) dp = damping_prefactors(pw, mi);
-          hertz_contact<TM>(pw, spec, delta, ri, dp, en, vr, wr, dth, h, f, tq);
-          fxi += f[0]; fyi += f[1]; fzi += f[2];
-          if constexpr (kHist) {
-            txi -= cri * tq[0]; tyi -= cri * tq[1]; tzi -= cri * tq[2];
+        auto add = [&](int w, double delta, double ex, double ey, double ez, double vwall_z) __attribute__((always_inline)) {
+          wc_i[nwc] = static_cast<uint32_t>(i);
+          wc_w[nwc] = static_cast<uint8_t>(w);
+          double* gw = wc_g + 8 * nwc;
+          gw[0] = delta; gw[1] = ex; gw[2] = ey; gw[3] = ez; gw[4] = vwall_z;
+          if constexpr (!Mono) {
+            const DampingPrefactors dp = damping_prefactors(pw, rv[kRecV * i + 6]);
+            gw[5] = dp.dn;
+            gw[6] = dp.dt;
           }
-          if (w == kWallLid) lidf -= f[2];
-          maxov = std::max(maxov, delta);
+          ++nwc;
           flags |= static_cast<uint8_t>(1u << w);
         };
         {
           const double delta = ri - (zi_ - a.zb);
-          if (delta > 0.0) {
-            const double en[3] = {0, 0, 1};
-            wall(kWallBottom, delta, en, a.vb);
-          } else {
-            forget(kWallBottom);
-          }
+          if (delta > 0.0) add(kWallBottom, delta, 0, 0, 1, a.vb);
+          else forget(kWallBottom);
         }
         {
           const double rho2 = xi_ * xi_ + yi_ * yi_;
@@ -792,8 +794,7 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
             const double rho = std::sqrt(rho2);
             const double delta = ri - (a.R - rho);
             if (delta > 0.0 && rho > 0.0) {
-              const double en[3] = {-xi_ / rho, -yi_ / rho, 0};
-              wall(kWallCylinder, delta, en, 0.0);
+              add(kWallCylinder, delta, -xi_ / rho, -yi_ / rho, 0, 0.0);
               hit = true;
             }
           }
@@ -801,23 +802,121 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
         }
         if (a.lid_on) {
           const double delta = ri - (a.zl - zi_);
-          if (delta > 0.0) {
-            const double en[3] = {0, 0, -1};
-            wall(kWallLid, delta, en, a.vl);
-          } else {
-            forget(kWallLid);
-          }
+          if (delta > 0.0) add(kWallLid, delta, 0, 0, -1, a.vl);
+          else forget(kWallLid);
         } else if constexpr (kHist) {
           flags |= wtouch[i] & (1u << kWallLid);  // no lid: its history is left as it is
         }
         if constexpr (kHist) wtouch[i] = flags;
         wall_contacts += flags != 0;
-        if (flags) {
-          double* bi = buf + kBuf * i;
-          bi[0] += fxi; bi[1] += fyi; bi[2] += fzi;
+      }
+      // 3b. Their forces, two per SSE2 instruction (the odd one scalar): the sphere-sphere law
+      // with R* = r_i, m* = m_i and the wall's velocity (contact_batch.hpp: hertz_contact's bits).
+      const batch::BatchCoefficients bw = a.bpw;
+      std::size_t c = 0;
+#if GX_SIM_HAVE_D2
+      {
+        using batch::D2;
+        const D2 half2 = batch::splat<D2>(0.5), dth2 = batch::splat<D2>(dth);
+        const D2 dn_m = batch::splat<D2>(dp_pw.dn), dt_m = batch::splat<D2>(dp_pw.dt);
+        for (; c + 2 <= nwc; c += 2) {
+          const uint32_t i0 = wc_i[c], i1 = wc_i[c + 1];
+          const double* g0 = wc_g + 8 * c;
+          const double* g1 = g0 + 8;
+          auto pick = [&](int f) { return D2(_mm_unpacklo_pd(_mm_load_sd(g0 + f), _mm_load_sd(g1 + f))); };
+          batch::ContactGeometry<D2> g;
+          g.delta = pick(0);
+          g.en = {pick(1), pick(2), pick(3)};
+          const D2 ri = _mm_unpacklo_pd(_mm_load_sd(rp + kRecP * i0 + 3), _mm_load_sd(rp + kRecP * i1 + 3));
+          g.sqrtval = batch::vsqrt(ri * g.delta);
+          g.quarter = batch::vsqrt(g.sqrtval);
+          const double* A = rv + kRecV * i0;
+          const double* B = rv + kRecV * i1;
+          __m128d a0 = _mm_load_pd(A), b0 = _mm_load_pd(B);
+          const D2 vx = _mm_unpacklo_pd(a0, b0), vy = _mm_unpackhi_pd(a0, b0);
+          a0 = _mm_load_pd(A + 2);
+          b0 = _mm_load_pd(B + 2);
+          const D2 vz = _mm_unpacklo_pd(a0, b0);
+          const batch::Vec3<D2> vr{vx, vy, vz - pick(4)};
+          const D2 cri = ri - half2 * g.delta;
+          batch::Vec3<D2> wr{};
+          double* h0 = wxi + (static_cast<std::size_t>(wc_w[c]) * n + i0) * 3;
+          double* h1 = wxi + (static_cast<std::size_t>(wc_w[c + 1]) * n + i1) * 3;
+          batch::Vec3<D2> xi{};
           if constexpr (kHist) {
-            bi[3] += txi; bi[4] += tyi; bi[5] += tzi;
+            const D2 wx = _mm_unpackhi_pd(a0, b0);
+            a0 = _mm_load_pd(A + 4);
+            b0 = _mm_load_pd(B + 4);
+            wr = {cri * wx, cri * D2(_mm_unpacklo_pd(a0, b0)), cri * D2(_mm_unpackhi_pd(a0, b0))};
+            const __m128d x0 = _mm_loadu_pd(h0), x1 = _mm_loadu_pd(h1);
+            xi = {_mm_unpacklo_pd(x0, x1), _mm_unpackhi_pd(x0, x1),
+                  _mm_unpacklo_pd(_mm_load_sd(h0 + 2), _mm_load_sd(h1 + 2))};
           }
+          D2 dn = dn_m, dtp = dt_m;
+          if constexpr (!Mono) {
+            dn = pick(5);
+            dtp = pick(6);
+          }
+          const batch::ContactOut<D2> o = batch::contact_force<TM, D2>(bw, g, cri, cri, vr, wr, dn, dtp, dth2, xi);
+          if constexpr (kHist) {
+            _mm_storel_pd(h0, xi.x.v); _mm_storel_pd(h0 + 1, xi.y.v); _mm_storel_pd(h0 + 2, xi.z.v);
+            _mm_storeh_pd(h1, xi.x.v); _mm_storeh_pd(h1 + 1, xi.y.v); _mm_storeh_pd(h1 + 2, xi.z.v);
+          }
+          double* o0 = wc_out + 6 * c;
+          double* o1 = o0 + 6;
+          _mm_storeu_pd(o0, _mm_unpacklo_pd(o.f.x.v, o.f.y.v));
+          _mm_storeu_pd(o1, _mm_unpackhi_pd(o.f.x.v, o.f.y.v));
+          _mm_storeu_pd(o0 + 2, _mm_unpacklo_pd(o.f.z.v, o.ti.x.v));
+          _mm_storeu_pd(o1 + 2, _mm_unpackhi_pd(o.f.z.v, o.ti.x.v));
+          _mm_storeu_pd(o0 + 4, _mm_unpacklo_pd(o.ti.y.v, o.ti.z.v));
+          _mm_storeu_pd(o1 + 4, _mm_unpackhi_pd(o.ti.y.v, o.ti.z.v));
+        }
+      }
+#endif
+      for (; c < nwc; ++c) {
+        const std::size_t i = wc_i[c];
+        const double* gw = wc_g + 8 * c;
+        batch::ContactGeometry<double> g;
+        g.delta = gw[0];
+        g.en = {gw[1], gw[2], gw[3]};
+        const double ri = rp[kRecP * i + 3];
+        g.sqrtval = std::sqrt(ri * g.delta);
+        g.quarter = std::sqrt(g.sqrtval);
+        const double* ui = rv + kRecV * i;
+        const batch::Vec3<double> vr{ui[0], ui[1], ui[2] - gw[4]};
+        const double cri = ri - 0.5 * g.delta;
+        const batch::Vec3<double> wr{cri * ui[3], cri * ui[4], cri * ui[5]};
+        double* h = wxi + (static_cast<std::size_t>(wc_w[c]) * n + i) * 3;
+        batch::Vec3<double> xi{0, 0, 0};
+        if constexpr (kHist) xi = {h[0], h[1], h[2]};
+        const double dn = Mono ? dp_pw.dn : gw[5], dtp = Mono ? dp_pw.dt : gw[6];
+        const batch::ContactOut<double> o = batch::contact_force<TM, double>(bw, g, cri, cri, vr, wr, dn, dtp, dth, xi);
+        if constexpr (kHist) {
+          h[0] = xi.x;
+          h[1] = xi.y;
+          h[2] = xi.z;
+        }
+        double* oc = wc_out + 6 * c;
+        oc[0] = o.f.x; oc[1] = o.f.y; oc[2] = o.f.z;
+        oc[3] = o.ti.x; oc[4] = o.ti.y; oc[5] = o.ti.z;
+      }
+      // 3c. Per row, its walls' sum (from 0, in wall order) into the buffer; the lid's reaction.
+      for (std::size_t e = 0; e < nwc;) {
+        const uint32_t i = wc_i[e];
+        double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+        for (; e < nwc && wc_i[e] == i; ++e) {
+          const double* oc = wc_out + 6 * e;
+          fxi += oc[0]; fyi += oc[1]; fzi += oc[2];
+          if constexpr (kHist) {
+            txi -= oc[3]; tyi -= oc[4]; tzi -= oc[5];
+          }
+          if (wc_w[e] == kWallLid) lidf -= oc[2];
+          maxov = std::max(maxov, wc_g[8 * e]);
+        }
+        double* bi = buf + kBuf * i;
+        bi[0] += fxi; bi[1] += fyi; bi[2] += fzi;
+        if constexpr (kHist) {
+          bi[3] += txi; bi[4] += tyi; bi[5] += tzi;
         }
       }
     }
@@ -879,6 +978,7 @@ void DemSystem::compute_forces_impl(double dth) {
   ka.pp = pp_;
   ka.pw = pw_;
   ka.bpp = batch::batch_coefficients(pp_, params_.model);
+  ka.bpw = batch::batch_coefficients(pw_, params_.model);
   // Monodisperse: R*, m* and the damping prefactors are the same for every pair.
   ka.reff_pp = n ? 0.5 * p_.radius[0] : 0.0;
   ka.dp_pp = damping_prefactors(pp_, n ? 0.5 * p_.mass[0] : 0.0);

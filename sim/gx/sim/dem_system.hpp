@@ -52,6 +52,10 @@ struct ContactScratch {
   // Rows where the thread's blocks start (+ its end) and their estimated cost (last evaluation).
   std::vector<uint32_t> brow;
   std::vector<double> bcost;
+  // Wall contacts of a block (force_rows step 3): row, wall, geometry, force and torque.
+  std::vector<uint32_t> wc_i;
+  std::vector<uint8_t> wc_w;
+  std::vector<double> wc_g, wc_out;
 };
 
 struct ForceStats {
