@@ -70,6 +70,7 @@ void BM_DemsimVibrateD30(benchmark::State& state) {
   state.counters["particle_steps_per_s"] = benchmark::Counter(psteps, benchmark::Counter::kIsRate);
   state.counters["particle_steps_per_cpu_s"] = cpu_s > 0 ? psteps / cpu_s : 0.0;
   state.counters["pairs_per_particle"] = static_cast<double>(sys.list().pairs()) / f.size();
+  state.counters["steps_per_list_build"] = static_cast<double>(sys.step_count()) / static_cast<double>(std::max<std::size_t>(1, sys.list().builds()));
   state.counters["contacts_per_particle"] = static_cast<double>(sys.force_stats().contacts) / f.size();
 }
 

@@ -267,17 +267,33 @@ void DemSystem::run(long long steps) {
   if (steps <= 0) return;
   const double dt = params_.dt, dtf = 0.5 * dt;
   double moved2 = integrate_first_half();
+  // The list is rebuilt at the first step whose largest displacement since the build exceeds half
+  // the skin. The fused pass need not measure it every step: an upper bound (the last exact value
+  // plus dt |v|_max per step) says when it can matter, and only then is it measured (one pass over
+  // the positions); close to the limit the fused pass measures it every step again, until the
+  // rebuild. The rebuilds happen at the same steps as with a measurement every step, so the bits
+  // do not change (the bound only saves the measurements that cannot trigger one).
+  const double skin = list_.skin();
+  const double check_at = 0.49 * skin;  // below 0.5 skin: room for the rounding of the bound
+  double bound = std::sqrt(moved2);
+  bool exact = !(bound <= check_at);
   for (long long s = 0; s < steps; ++s) {
     time_ += dt;
     ++step_;
-    if (moved2 > 0.25 * list_.skin() * list_.skin() || list_.reference_mut().size() != 3 * p_.size()) rebuild();
+    if (moved2 > 0.25 * skin * skin || list_.reference_mut().size() != 3 * p_.size()) {
+      rebuild();
+      bound = 0.0;
+      exact = false;
+    }
     // Forces at t + dt with the second half-kick fused into the reduction pass, and, unless this
     // is the last step, the first half of the next step too (the same operations in the same
     // order as integrate_first_half: run(k) and k x step() give the same bits).
     const bool fuse = s + 1 < steps;
     final_kick_ = true;
     fuse_next_ = fuse;
+    track_moved_ = exact;
     compute_forces(true);
+    track_moved_ = true;
     final_kick_ = false;
     fuse_next_ = false;
     FreeLid& lid = walls_.lid;
@@ -287,13 +303,47 @@ void DemSystem::run(long long steps) {
         lid.v += dtf * lid.f / lid.mass;
         lid.z += dt * lid.v;
       }
-      moved2 = next_moved2_;
+      const double vmax = std::sqrt(last_vmax2_);
+      if (exact) {
+        moved2 = next_moved2_;
+      } else {
+        bound += dt * vmax * (1.0 + 1e-9);
+        moved2 = 0.0;
+        if (!(bound <= check_at)) {
+          moved2 = measured_moved2();
+          bound = std::sqrt(moved2);
+          // Little headroom left: measure in the fused pass until the rebuild.
+          exact = !(check_at - bound >= 64.0 * dt * vmax);
+        }
+      }
       // Bounds of the displacement since the inner build (the plate's over the step, the lid's
       // exactly dt |v|).
-      inner_disp_p_ += dt * std::sqrt(last_vmax2_);
+      inner_disp_p_ += dt * vmax;
       inner_disp_w_ += dt * wall_speed_bound();
     }
   }
+}
+
+// Largest squared displacement since the last list build, from the current positions (the
+// records inside run(), where the arrays may be stale), with the fused pass's arithmetic.
+double DemSystem::measured_moved2() {
+  const std::vector<double>& ref = list_.reference_mut();
+  const std::size_t n = p_.size();
+  if (ref.size() != 3 * n) return std::numeric_limits<double>::infinity();
+  double m = 0.0;
+  if (arrays_stale_) {
+    const double* q = rec_p(rec_);
+    for (std::size_t i = 0; i < n; ++i, q += kRecP) {
+      const double dx = q[0] - ref[3 * i], dy = q[1] - ref[3 * i + 1], dz = q[2] - ref[3 * i + 2];
+      m = std::max(m, dx * dx + dy * dy + dz * dz);
+    }
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      const double dx = p_.x[i] - ref[3 * i], dy = p_.y[i] - ref[3 * i + 1], dz = p_.z[i] - ref[3 * i + 2];
+      m = std::max(m, dx * dx + dy * dy + dz * dz);
+    }
+  }
+  return m;
 }
 
 // First half of velocity Verlet (dem_system.hpp), also writing the moving part of the force loop's
@@ -1002,10 +1052,11 @@ void DemSystem::compute_forces_impl(double dth) {
   // mass fields are valid (true after this evaluation's packing pass).
   const bool write_rec = fuse && (pack || rec_static_ok_);
   const std::vector<double>& reference = list_.reference_mut();
-  const bool check = reference.size() == 3 * n;
+  const bool have_ref = reference.size() == 3 * n;
+  const bool check = have_ref && track_moved_;  // measure the displacement since the list build
 #if GX_SIM_HAVE_D2
   // The usual pass of a run (below): reads and writes the records only.
-  const bool sse_fused = Mono && kick && fuse && check && write_rec;
+  const bool sse_fused = Mono && kick && fuse && have_ref && write_rec;
 #else
   const bool sse_fused = false;
 #endif
@@ -1128,12 +1179,14 @@ void DemSystem::compute_forces_impl(double dth) {
             wz = D2(_mm_unpackhi_pd(we, wf)) + bb2_l * tz;
             wx = wx + bb2_l * tx; wy = wy + bb2_l * ty; wz = wz + bb2_l * tz;
           }
-          const double* r = ref_l + 3 * i;  // x0 y0 z0 x1 y1 z1
-          const __m128d r01 = _mm_loadu_pd(r), r23 = _mm_loadu_pd(r + 2), r45 = _mm_loadu_pd(r + 4);
-          const D2 dx = x - D2(_mm_shuffle_pd(r01, r23, 2)), dy = y - D2(_mm_shuffle_pd(r01, r45, 1)),
-                   dz = z - D2(_mm_shuffle_pd(r23, r45, 2));
-          const D2 d2 = dx * dx + dy * dy + dz * dz;
-          mv_l = _mm_max_pd(d2.v, mv_l);  // NaN-safe as std::max(moved2, d2): keeps moved2
+          if (check) {
+            const double* r = ref_l + 3 * i;  // x0 y0 z0 x1 y1 z1
+            const __m128d r01 = _mm_loadu_pd(r), r23 = _mm_loadu_pd(r + 2), r45 = _mm_loadu_pd(r + 4);
+            const D2 dx = x - D2(_mm_shuffle_pd(r01, r23, 2)), dy = y - D2(_mm_shuffle_pd(r01, r45, 1)),
+                     dz = z - D2(_mm_shuffle_pd(r23, r45, 2));
+            const D2 d2 = dx * dx + dy * dy + dz * dz;
+            mv_l = _mm_max_pd(d2.v, mv_l);  // NaN-safe as std::max(moved2, d2): keeps moved2
+          }
           _mm_store_pd(q0, _mm_unpacklo_pd(x.v, y.v)); _mm_store_pd(q1, _mm_unpackhi_pd(x.v, y.v));
           _mm_storel_pd(q0 + 2, z.v); _mm_storeh_pd(q1 + 2, z.v);
           _mm_store_pd(u0p, _mm_unpacklo_pd(vx.v, vy.v)); _mm_store_pd(u1p, _mm_unpackhi_pd(vx.v, vy.v));

@@ -165,6 +165,8 @@ class DemSystem {
   // positions); the thread integrates them last, once every lower thread has finished its force
   // loop. band_ belongs to part_ and the list (list_gen_).
   void update_band();
+  double measured_moved2();
+  bool track_moved_ = true;  // the fused pass measures the displacement since the list build
   std::vector<uint32_t> band_, band_part_;
   unsigned long long list_gen_ = 0, band_list_gen_ = ~0ULL;
   std::unique_ptr<std::atomic<int>[]> force_done_;
