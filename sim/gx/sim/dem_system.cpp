@@ -1152,6 +1152,17 @@ void DemSystem::compute_forces_impl(double dth) {
           }
           for (int c = 0; c < 12; ++c) p0[c] = 0.0;
         };
+        // The same for the first buffer: the sum starts from its value (not from 0 + value).
+        auto first_comps = [&](double* b, std::size_t i, D2 s2[6]) __attribute__((always_inline)) {
+          double* p0 = b + kBuf * i;
+          double* p1 = p0 + kBuf;
+          for (int h = 0; h < kComp; h += 2) {
+            const __m128d a = _mm_loadu_pd(p0 + h), c = _mm_loadu_pd(p1 + h);
+            s2[h] = _mm_unpacklo_pd(a, c);
+            s2[h + 1] = _mm_unpackhi_pd(a, c);
+          }
+          for (int c = 0; c < 12; ++c) p0[c] = 0.0;
+        };
         auto pair = [&](std::size_t i, const D2 s2[6]) __attribute__((always_inline)) {
           // State from the records (current: rec_fresh_ or packed above), not the arrays: the
           // arrays are written back once per run() (sync_arrays_from_records) — half the traffic.
@@ -1201,14 +1212,15 @@ void DemSystem::compute_forces_impl(double dth) {
           // One buffer holds every force on these rows (the usual case: all but the band rows).
           double* const b = bufs[u0];
           for (; i_from + 2 <= r1; i_from += 2) {
-            D2 s2[6] = {zero_l, zero_l, zero_l, zero_l, zero_l, zero_l};
-            add_comps(b, i_from, s2);
+            D2 s2[6];
+            first_comps(b, i_from, s2);
             pair(i_from, s2);
           }
         } else {
           for (; i_from + 2 <= r1; i_from += 2) {
-            D2 s2[6] = {zero_l, zero_l, zero_l, zero_l, zero_l, zero_l};
-            for (int u = u0; u <= u1; ++u) add_comps(bufs[u], i_from, s2);
+            D2 s2[6];
+            first_comps(bufs[u0], i_from, s2);
+            for (int u = u0 + 1; u <= u1; ++u) add_comps(bufs[u], i_from, s2);
             pair(i_from, s2);
           }
         }
@@ -1223,7 +1235,7 @@ void DemSystem::compute_forces_impl(double dth) {
         for (int u = u0; u <= u1; ++u) {
           double* b = bufs[u] + kBuf * i;
           for (int c = 0; c < kComp; ++c) {
-            s[c] += b[c];
+            s[c] = u == u0 ? b[c] : s[c] + b[c];
             b[c] = 0.0;
           }
         }
