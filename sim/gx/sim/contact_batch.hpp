@@ -146,7 +146,7 @@ GX_SIM_INLINE ContactGeometry<T> pair_geometry(Vec3<T> d, T rsq, T ri, T rj, T r
 // contact_model.hpp operation for operation (so the same bits), for spheres and walls alike.
 // cri, crj: the contact radii r - delta / 2 (torques c_i (e_n x F_t), c_j (e_n x F_t)); wr:
 // c_i w_i + c_j w_j (a wall: c_i w_i); dn, dtp: the damping prefactors (damping_prefactors()).
-template <TangentialModel TM, class T>
+template <TangentialModel TM, class T, bool SameRadii = false>
 GX_SIM_INLINE ContactOut<T> contact_force(const BatchCoefficients& bc, const ContactGeometry<T>& g, T cri, T crj,
                                           Vec3<T> vr, Vec3<T> wr, T dn, T dtp, T dth, Vec3<T>& xi) {
   const T delta = g.delta, sqrtval = g.sqrtval, quarter = g.quarter;
@@ -202,7 +202,8 @@ GX_SIM_INLINE ContactOut<T> contact_force(const BatchCoefficients& bc, const Con
     const T tq1 = en.z * ft0 - en.x * ft2;
     const T tq2 = en.x * ft1 - en.y * ft0;
     o.ti = {cri * tq0, cri * tq1, cri * tq2};
-    o.tj = {crj * tq0, crj * tq1, crj * tq2};
+    if constexpr (SameRadii) o.tj = o.ti;  // c_j == c_i: the same products
+    else o.tj = {crj * tq0, crj * tq1, crj * tq2};
   } else {
     (void)cri;
     (void)crj;
@@ -217,16 +218,18 @@ GX_SIM_INLINE ContactOut<T> contact_force(const BatchCoefficients& bc, const Con
 // One sphere-sphere contact (or two, T = D2; four, T = D4) in touch: r^2 = |d|^2 < (r_i + r_j)^2.
 // reff: the pair's R*. Same arithmetic as dem_system's former per-contact loop plus
 // hertz_contact<TM>.
-template <TangentialModel TM, class T>
+// SameRadii: r_i == r_j for every lane (monodisperse), so c_j == c_i and its torque is c_i's.
+template <TangentialModel TM, class T, bool SameRadii = false>
 GX_SIM_INLINE ContactOut<T> contact(const BatchCoefficients& bc, Vec3<T> d, T rsq, T ri, T rj, Vec3<T> vr, Vec3<T> wi,
                                     Vec3<T> wj, T reff, T dn, T dtp, T dth, Vec3<T>& xi) {
   const ContactGeometry<T> g = pair_geometry<T>(d, rsq, ri, rj, reff);
   const T half = splat<T>(0.5);
-  const T cri = ri - half * g.delta, crj = rj - half * g.delta;
+  const T hd = half * g.delta;
+  const T cri = ri - hd, crj = SameRadii ? cri : rj - hd;
   Vec3<T> wr{};
   if constexpr (TM == TangentialModel::history)
     wr = {cri * wi.x + crj * wj.x, cri * wi.y + crj * wj.y, cri * wi.z + crj * wj.z};
-  return contact_force<TM, T>(bc, g, cri, crj, vr, wr, dn, dtp, dth, xi);
+  return contact_force<TM, T, SameRadii>(bc, g, cri, crj, vr, wr, dn, dtp, dth, xi);
 }
 
 // R* = r_i r_j / (r_i + r_j) and the damping prefactors of m* = m_i m_j / (m_i + m_j), as

@@ -713,7 +713,7 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
           const D4 ri{A.ri, B.ri}, rj{A.rj, B.rj};
           D4 reff = reff_m, dn = dn_m, dtp = dt_m;
           if constexpr (!Mono) batch::pair_reff_damping<D4>(bc, ri, rj, D4{A.mi, B.mi}, D4{A.mj, B.mj}, reff, dn, dtp);
-          const batch::ContactOut<D4> o = batch::contact<TM, D4>(bc, join(A.d, B.d), D4{A.rsq, B.rsq}, ri, rj, join(A.vr, B.vr),
+          const batch::ContactOut<D4> o = batch::contact<TM, D4, Mono>(bc, join(A.d, B.d), D4{A.rsq, B.rsq}, ri, rj, join(A.vr, B.vr),
                                                                  join(A.wi, B.wi), join(A.wj, B.wj), reff, dn, dtp, dth4, xi);
           if constexpr (kHist) {
             store_xi(h0, h1, part(xi, false));
@@ -733,7 +733,7 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
         if constexpr (kHist) xi = load_xi(h0, h1);
         D2 reff = reff_m, dn = dn_m, dtp = dt_m;
         if constexpr (!Mono) batch::pair_reff_damping<D2>(bc, A.ri, A.rj, A.mi, A.mj, reff, dn, dtp);
-        const batch::ContactOut<D2> o = batch::contact<TM, D2>(bc, A.d, A.rsq, A.ri, A.rj, A.vr, A.wi, A.wj, reff, dn, dtp, dth2, xi);
+        const batch::ContactOut<D2> o = batch::contact<TM, D2, Mono>(bc, A.d, A.rsq, A.ri, A.rj, A.vr, A.wi, A.wj, reff, dn, dtp, dth2, xi);
         if constexpr (kHist) store_xi(h0, h1, xi);
         deposit2(ci[c], cj[c], ci[c + 1], cj[c + 1], o.f, o.ti, o.tj, o.delta);
       }
@@ -754,7 +754,7 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
       if constexpr (kHist) xi = {h[0], h[1], h[2]};
       double reff = a.reff_pp, dn = a.dp_pp.dn, dtp = a.dp_pp.dt;
       if constexpr (!Mono) batch::pair_reff_damping<double>(bc, qi[3], qj[3], ui[6], uj[6], reff, dn, dtp);
-      const batch::ContactOut<double> o = batch::contact<TM, double>(bc, d, rsq, qi[3], qj[3], vr, wi, wj, reff, dn, dtp, dth, xi);
+      const batch::ContactOut<double> o = batch::contact<TM, double, Mono>(bc, d, rsq, qi[3], qj[3], vr, wi, wj, reff, dn, dtp, dth, xi);
       if constexpr (kHist) {
         h[0] = xi.x;
         h[1] = xi.y;
