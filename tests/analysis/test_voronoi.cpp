@@ -507,3 +507,32 @@ TEST(Voronoi, SparseRegionsAndIsolatedPointsMatchBruteForce) {
     EXPECT_NEAR(sum / (8.0 * 8.0 * 30.0), 1.0, 1e-10);
   }
 }
+
+TEST(Voronoi, CoincidentParticlesFailOnlyThemselves) {
+  // Two particles at one position have no bisector: both cells fail (NaN volume), every other
+  // cell is exact. Guards the fast path's handling of d = 0 (the particle itself is in its own
+  // candidate list and must be skipped, a coincident one must not). Oracle: brute force.
+  const Vec3 lo(0, 0, 0), hi(5, 4, 6);
+  Vec3List p = random_points(220, lo, hi, 0.45, 11);
+  ASSERT_GE(p.size(), 200u);
+  const std::size_t a = 10, b = p.size();
+  p.push_back(p[a]);
+  std::vector<double> r(p.size(), 0.2);
+  for (auto per : {std::array<bool, 3>{false, false, false}, std::array<bool, 3>{true, true, true}}) {
+    VoronoiCells v;
+    v.compute(p, r, Container::make_box(lo, hi, per));
+    EXPECT_EQ(v.status()[a], CellStatus::failed);
+    EXPECT_EQ(v.status()[b], CellStatus::failed);
+    EXPECT_TRUE(std::isnan(v.volume()[a]) && std::isnan(v.volume()[b]));
+    EXPECT_EQ(v.count(CellStatus::failed), 2u);
+    EXPECT_EQ(v.robust_fallbacks(), 2u);  // the fast clipper gave up on exactly those two
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (i == a || i == b) continue;
+      ASSERT_EQ(v.status()[i], CellStatus::ok) << i;
+      if (i % 7 == 0) {
+        const double vb = brute_cell(p, i, lo, hi, per);
+        EXPECT_NEAR(v.volume()[i], vb, 1e-10 * vb) << i;
+      }
+    }
+  }
+}

@@ -275,8 +275,6 @@ double ConvexCell::face_distance(int f) const {
 // redoes the cell with the face-list ConvexCell. Storage is per thread and only grows.
 namespace {
 
-constexpr int kNext3[3] = {1, 2, 0};
-
 class FastCell {
  public:
   FastCell() { grow(256, 128); }
@@ -285,22 +283,24 @@ class FastCell {
     eps_ = eps;
     empty_ = failed_ = false;
     // Planes -x +x -y +y -z +z as n.x <= h.
-    for (int a = 0; a < 3; ++a) {
-      for (int sgn = 0; sgn < 2; ++sgn) {
-        const int p = 2 * a + sgn;
-        pnx_[p] = pny_[p] = pnz_[p] = 0;
-        (a == 0 ? pnx_ : a == 1 ? pny_ : pnz_)[p] = sgn ? 1.0 : -1.0;
-        ph_[p] = sgn ? hi[a] : -lo[a];
-        plab_[p] = labels[p];
-        for (int c = 0; c < 3; ++c) fx_[3 * p + c] = c == a ? (sgn ? hi[a] : lo[a]) : 0.0;
-      }
+    for (int p = 0; p < 6; ++p) {
+      const int a = p >> 1;
+      const bool up = p & 1;
+      pnx_[p] = a == 0 ? (up ? 1.0 : -1.0) : 0.0;
+      pny_[p] = a == 1 ? (up ? 1.0 : -1.0) : 0.0;
+      pnz_[p] = a == 2 ? (up ? 1.0 : -1.0) : 0.0;
+      ph_[p] = up ? hi[a] : -lo[a];
+      plab_[p] = labels[p];
+      for (int c = 0; c < 3; ++c) fx_[3 * p + c] = c == a ? (up ? hi[a] : lo[a]) : 0.0;
     }
     np_ = 6;
-    // The cube's 8 vertex triangles and their neighbours, built once.
+    // The cube's 8 vertex triangles and their neighbours, built once in the layout of tp_ and
+    // tn_ (four entries per triangle), so that a cell starts with two copies.
     struct Table {
-      uint16_t p[8][3];
-      uint16_t nb[8][3];
+      uint16_t tp[32];
+      uint32_t tn[32];
       Table() {
+        uint16_t p[8][3];
         for (int k = 0; k < 8; ++k) {
           const int px = (k & 1) ? 1 : 0, py = (k & 2) ? 3 : 2, pz = (k & 4) ? 5 : 4;
           // Counter-clockwise seen from outside: det(n_a, n_b, n_c) > 0 for the axis normals.
@@ -308,17 +308,22 @@ class FastCell {
           p[k][0] = static_cast<uint16_t>(px);
           p[k][1] = static_cast<uint16_t>(sgn > 0 ? py : pz);
           p[k][2] = static_cast<uint16_t>(sgn > 0 ? pz : py);
+          for (int i = 0; i < 3; ++i) tp[4 * k + i] = p[k][i];
+          tp[4 * k + 3] = p[k][0];  // so that tp_[sl + 1] is the plane after slot sl
+          tn[4 * k + 3] = 0;
         }
         for (int t = 0; t < 8; ++t)
           for (int i = 0; i < 3; ++i) {
             const int a = p[t][i], b = p[t][(i + 1) % 3];
             for (int u = 0; u < 8; ++u)
               for (int j = 0; j < 3; ++j)
-                if (p[u][j] == b && p[u][(j + 1) % 3] == a) nb[t][i] = static_cast<uint16_t>(u << 2 | j);
+                if (p[u][j] == b && p[u][(j + 1) % 3] == a) tn[4 * t + i] = static_cast<uint32_t>(u << 2 | j);
           }
       }
     };
     static const Table table;
+    std::memcpy(tp_.data(), table.tp, sizeof table.tp);
+    std::memcpy(tn_.data(), table.tn, sizeof table.tn);  // (triangle << 2) | slot
     max_r2_ = 0;
     for (int k = 0; k < 8; ++k) {
       vx_[k] = (k & 1) ? hi.x() : lo.x();
@@ -326,10 +331,6 @@ class FastCell {
       vz_[k] = (k & 4) ? hi.z() : lo.z();
       r2_[k] = vx_[k] * vx_[k] + vy_[k] * vy_[k] + vz_[k] * vz_[k];
       max_r2_ = std::max(max_r2_, r2_[k]);
-      for (int i = 0; i < 3; ++i) {
-        tp_[4 * k + i] = table.p[k][i];
-        tn_[4 * k + i] = table.nb[k][i];  // (triangle << 2) | slot
-      }
     }
     nt_ = 8;
   }
@@ -338,8 +339,8 @@ class FastCell {
   void clip(const Vec3& n, double h, int64_t label) { clip(n.x(), n.y(), n.z(), h, eps_ * n.norm(), label); }
 
   // Same with the tolerance e given (already scaled by |n|).
-  __attribute__((always_inline)) inline void clip(double nx, double ny, double nz, double h, double e,
-                                                  int64_t label) {
+  // Not inlined into the candidate loop: it has its own registers then (measured: no slower).
+  __attribute__((noinline)) void clip(double nx, double ny, double nz, double h, double e, int64_t label) {
     if (empty_ || failed_) return;
     if (nt_ + np_ + 4 > cap_t_ || np_ + 2 > cap_p_) {
       grow(2 * (nt_ + np_ + 4), 2 * (np_ + 2));
@@ -351,8 +352,14 @@ class FastCell {
     double* __restrict Y = vy_.data();
     double* __restrict Z = vz_.data();
     uint64_t* __restrict mask = mask_.data();
-    // Signed distances, two vertices per SSE2 instruction; the outside ones as a bit mask.
+    double* __restrict R2 = r2_.data();
+    // Signed distances, two vertices per SSE2 instruction; the outside ones as a bit mask. The
+    // same pass takes the largest |v|^2 of the vertices that stay: with the new vertices' it is
+    // the new max_r2_, exactly, without a data-dependent recompute pass after the cut. The
+    // padding lanes past T (their entries are dead) get R2 = 0, so that they add nothing.
+    std::memset(R2 + T, 0, 4 * sizeof(double));
     uint64_t any = 0;
+    double keep_r2 = 0;
     for (int base = 0; base < T; base += 64) {
       const int end = std::min(T, base + 64);
       uint64_t acc = 0;
@@ -360,6 +367,8 @@ class FastCell {
 #ifdef __SSE2__
       const __m128d NX = _mm_set1_pd(nx), NY = _mm_set1_pd(ny), NZ = _mm_set1_pd(nz), H = _mm_set1_pd(h),
                     E = _mm_set1_pd(e);
+      // One accumulator: with two, the sixteen xmm registers run out and one lives on the stack.
+      __m128d K = _mm_setzero_pd();
       auto dist2 = [&](int i) {
         return _mm_sub_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(NX, _mm_loadu_pd(X + i)),
                                                 _mm_mul_pd(NY, _mm_loadu_pd(Y + i))),
@@ -372,55 +381,90 @@ class FastCell {
         const __m128d v0 = dist2(t), v1 = dist2(t + 2);
         _mm_storeu_pd(s + t, v0);
         _mm_storeu_pd(s + t + 2, v1);
-        const int mm = _mm_movemask_pd(_mm_cmpgt_pd(v0, E)) | _mm_movemask_pd(_mm_cmpgt_pd(v1, E)) << 2;
+        const __m128d o0 = _mm_cmpgt_pd(v0, E), o1 = _mm_cmpgt_pd(v1, E);
+        K = _mm_max_pd(K, _mm_max_pd(_mm_andnot_pd(o0, _mm_loadu_pd(R2 + t)),
+                                      _mm_andnot_pd(o1, _mm_loadu_pd(R2 + t + 2))));
+        const int mm = _mm_movemask_pd(o0) | _mm_movemask_pd(o1) << 2;
         acc |= static_cast<uint64_t>(mm) << (t - base);
       }
       if (end - base < 64) acc &= (uint64_t{1} << (end - base)) - 1;
+      keep_r2 = std::max(keep_r2, std::max(_mm_cvtsd_f64(K), _mm_cvtsd_f64(_mm_unpackhi_pd(K, K))));
 #endif
       for (; t < end; ++t) {
         s[t] = nx * X[t] + ny * Y[t] + nz * Z[t] - h;
         acc |= static_cast<uint64_t>(s[t] > e ? 1 : 0) << (t - base);
+        if (!(s[t] > e)) keep_r2 = std::max(keep_r2, R2[t]);
       }
       mask[base >> 6] = acc;
       any |= acc;
     }
     if (any == 0) return;
     // Boundary edges of the removed patch: slot i of a removed triangle whose neighbour stays.
-    // Each plane may start at most one boundary edge (else the patch is not a disk). The new
-    // vertex of each boundary edge (on the edge, at the plane) goes to per-plane scratch.
+    // Each plane may start at most one boundary edge (else the patch is not a disk).
     if (++stamp_ == 0) {
-      std::fill(pst_.begin(), pst_.end(), 0u);
+      for (auto& p : pscr_) p.stamp = 0;
       stamp_ = 1;
     }
     const uint32_t stamp = stamp_;
-    uint32_t* __restrict pst = pst_.data();
-    uint16_t* __restrict bnext = bnext_.data();
-    uint32_t* __restrict bu = bu_.data();
-    double* __restrict nv = nv_.data();
+    PlaneScratch* __restrict ps = pscr_.data();
+    EdgeScratch* __restrict es = escr_.data();
     uint16_t* __restrict rem = rem_.data();
     uint16_t* __restrict tp = tp_.data();
     uint32_t* __restrict tn = tn_.data();
-    double* __restrict R2 = r2_.data();
-    int k = 0, nbd = 0, a0 = -1;
-    bool bad = false;
-    double rem_r2 = 0;
-    // Two passes: the first lists the boundary slots (tr << 2 | i) without a data-dependent
-    // branch (whether a neighbour is removed too is a coin flip); the second does the work.
+    int k = 0, nbd = 0;
+    int bad = 0;
+    // Three passes: the first lists the boundary slots (tr << 2 | i) without a data-dependent
+    // branch (whether a neighbour is removed too is a coin flip); the second computes the new
+    // vertices and links the boundary planes; the third writes the new triangles.
     uint32_t* __restrict bnd = bnd_.data();
-    for (int w = 0; w * 64 < T; ++w) {
-      uint64_t bits = mask[w];
+    if (T <= 64) {
+      // One mask word: whether a neighbour stays is a bit test of it, not a load of its s.
+      const uint64_t out = mask[0];
+      uint64_t bits = out;
       while (bits) {
-        const int tr = w * 64 + __builtin_ctzll(bits);
+        const int tr = __builtin_ctzll(bits);
         bits &= bits - 1;
         rem[k++] = static_cast<uint16_t>(tr);
-        rem_r2 = std::max(rem_r2, R2[tr]);
         for (int i = 0; i < 3; ++i) {
           const uint32_t sl = static_cast<uint32_t>(tr) << 2 | static_cast<uint32_t>(i);
           bnd[nbd] = sl;
-          nbd += static_cast<int>(!(s[tn[sl] >> 2] > e));
+          nbd += static_cast<int>(!((out >> (tn[sl] >> 2)) & 1));
+        }
+      }
+    } else {
+      for (int w = 0; w * 64 < T; ++w) {
+        uint64_t bits = mask[w];
+        while (bits) {
+          const int tr = w * 64 + __builtin_ctzll(bits);
+          bits &= bits - 1;
+          rem[k++] = static_cast<uint16_t>(tr);
+          for (int i = 0; i < 3; ++i) {
+            const uint32_t sl = static_cast<uint32_t>(tr) << 2 | static_cast<uint32_t>(i);
+            bnd[nbd] = sl;
+            nbd += static_cast<int>(!(s[tn[sl] >> 2] > e));
+          }
         }
       }
     }
+    if (k == T) {
+      empty_ = true;
+      return;
+    }
+    if (nbd < 3) return fail();
+    // A consistent cut starts each boundary edge at a distinct plane, so nbd <= np_ and, by the
+    // capacity test above, T + nbd - k + 4 <= cap_t_. The loop check comes only after the fan
+    // (below); this keeps an inconsistent cut's writes in range until then.
+    if (T + (nbd - k) + 4 > cap_t_) return fail();
+    // Boundary edge r becomes new triangle rem[r]: the removed slots first, then new ones at
+    // the end. (A plain loop: nbd - k is small, mostly 2, and a vectorised fill costs more than
+    // it saves.)
+    for (int j = k, id = T; j < nbd; ++j, ++id) {
+      __asm__("" : "+r"(id));  // keeps the vectoriser off this loop
+      rem[j] = static_cast<uint16_t>(id);
+    }
+    // Per boundary edge r (plane a -> plane b): the new vertex (on the edge, at the cut
+    // plane), the link to the kept side, and per plane a the edge's next plane and triangle.
+    // All scratch is written before any triangle is, as the new triangles reuse removed slots.
     for (int r = 0; r < nbd; ++r) {
       const uint32_t sl = bnd[r];  // slot index: (tr << 2) | i
       const int tr = static_cast<int>(sl >> 2);
@@ -428,22 +472,18 @@ class FastCell {
       const int u = static_cast<int>(link >> 2);
       const double su = s[u], st = s[tr];
       const int a = tp[sl];
-      bad |= pst[a] == stamp;
-      pst[a] = stamp;
-      bnext[a] = tp[(sl & ~3u) | static_cast<uint32_t>(kNext3[sl & 3u])];
-      bu[a] = link;
+      ps[a] = PlaneScratch{stamp, tp[sl + 1], rem[r]};
+      // lam = clamp(su / (su - st), 0, 1) by SSE maxsd/minsd: std::clamp and std::max compile
+      // to a branch on the division's result.
+#ifdef __SSE2__
+      const double lam = _mm_cvtsd_f64(
+          _mm_min_sd(_mm_max_sd(_mm_set_sd(su / (su - st)), _mm_setzero_pd()), _mm_set_sd(1.0)));
+#else
       const double lam = std::clamp(su / (su - st), 0.0, 1.0);
-      nv[4 * a] = X[u] + lam * (X[tr] - X[u]);
-      nv[4 * a + 1] = Y[u] + lam * (Y[tr] - Y[u]);
-      nv[4 * a + 2] = Z[u] + lam * (Z[tr] - Z[u]);
-      a0 = a;
+#endif
+      es[r] = EdgeScratch{X[u] + lam * (X[tr] - X[u]), Y[u] + lam * (Y[tr] - Y[u]), Z[u] + lam * (Z[tr] - Z[u]),
+                          link, static_cast<uint32_t>(a)};
     }
-    if (bad) return fail();
-    if (k == T) {
-      empty_ = true;
-      return;
-    }
-    if (nbd < 3) return fail();
     const int P = np_++;
     pnx_[P] = nx;
     pny_[P] = ny;
@@ -456,42 +496,43 @@ class FastCell {
       fx_[3 * P + 1] = sc * ny;
       fx_[3 * P + 2] = sc * nz;
     }
-    // Fan the boundary loop to the new plane: triangle j = (a_j, a_{j+1}, P) in slot
-    // id(j) (the removed slots first, then new ones at the end); its edge 0 faces the kept
-    // neighbour, edge 1 the next new triangle (its edge 2), edge 2 the previous one (edge 1).
-    // (A plain loop: nbd - k is small, mostly 2, and a vectorised fill costs more than it saves.)
-    for (int j = k, id = T; j < nbd; ++j, ++id) {
-      __asm__("" : "+r"(id));  // keeps the vectoriser off this loop
-      rem[j] = static_cast<uint16_t>(id);
-    }
+    // Fan the boundary loop to the new plane: the triangle of edge a -> b is (a, b, P); its
+    // edge 0 faces the kept neighbour, edge 1 the next new triangle (that one's edge 2). The
+    // triangles are written from the per-plane links, independently of each other.
+    // The boundary must be one loop through nbd distinct planes of this cut (a plane starting
+    // two boundary edges fails this too: fewer than nbd planes are stamped). Walking it (aw) is
+    // a chain of dependent loads, so it only feeds the check after the loop; before the check
+    // the indices stay in range (see the test of nbd above), and a failed cut leaves a cell
+    // that is given up anyway.
     double new_r2 = 0;
-    {
-      int a = a0;
-      int id_prev = rem[nbd - 1];
-      for (int j = 0; j < nbd; ++j) {
-        if (pst[a] != stamp) return fail();
-        const int id_cur = rem[j], id_next = rem[j + 1 < nbd ? j + 1 : 0];
-        const double x = nv[4 * a], y = nv[4 * a + 1], z = nv[4 * a + 2];
-        X[id_cur] = x;
-        Y[id_cur] = y;
-        Z[id_cur] = z;
-        const double rr = x * x + y * y + z * z;
-        R2[id_cur] = rr;
-        new_r2 = std::max(new_r2, rr);
-        const int b = bnext[a];
-        const uint64_t planes = static_cast<uint64_t>(a) | static_cast<uint64_t>(b) << 16 |
-                                static_cast<uint64_t>(P) << 32;
-        std::memcpy(tp + 4 * id_cur, &planes, sizeof planes);  // (a, b, P), one store
-        const uint32_t link = bu[a];
-        tn[4 * id_cur] = link;
-        tn[4 * id_cur + 1] = static_cast<uint32_t>(id_next) << 2 | 2u;
-        tn[4 * id_cur + 2] = static_cast<uint32_t>(id_prev) << 2 | 1u;
-        tn[link] = static_cast<uint32_t>(id_cur) << 2;
-        id_prev = id_cur;
-        a = b;
-      }
-      if (a != a0) return fail();
+    const int a0 = static_cast<int>(es[0].plane);
+    int aw = a0, back = 0;
+    for (int r = 0; r < nbd; ++r) {
+      bad |= static_cast<int>(ps[aw].stamp != stamp);
+      aw = ps[aw].next;
+      back += static_cast<int>(aw == a0);
+      const int id_cur = rem[r];
+      const EdgeScratch& ed = es[r];
+      const int a = static_cast<int>(ed.plane), b = ps[a].next;
+      const int id_next = ps[b].tri;
+      const double x = ed.x, y = ed.y, z = ed.z;
+      X[id_cur] = x;
+      Y[id_cur] = y;
+      Z[id_cur] = z;
+      const double rr = x * x + y * y + z * z;
+      R2[id_cur] = rr;
+      new_r2 = std::max(new_r2, rr);
+      const uint64_t planes = static_cast<uint64_t>(a) | static_cast<uint64_t>(b) << 16 |
+                              static_cast<uint64_t>(P) << 32 | static_cast<uint64_t>(a) << 48;
+      std::memcpy(tp + 4 * id_cur, &planes, sizeof planes);  // (a, b, P, a), one store
+      const uint32_t link = ed.link;
+      tn[4 * id_cur] = link;
+      tn[4 * id_cur + 1] = static_cast<uint32_t>(id_next) << 2 | 2u;
+      tn[4 * id_next + 2] = static_cast<uint32_t>(id_cur) << 2 | 1u;
+      tn[link] = static_cast<uint32_t>(id_cur) << 2;
     }
+    bad |= static_cast<int>(back != 1) | static_cast<int>(aw != a0);
+    if (bad) return fail();
     if (nbd >= k) {
       nt_ = T + (nbd - k);
     } else {
@@ -519,19 +560,7 @@ class FastCell {
       }
       nt_ = Tn;
     }
-    // New vertices lie on edges of the old cell: max_r2_ stays an upper bound unless the
-    // farthest vertex went; then recompute it so that the 2 R_max stopping test stays tight.
-    if (rem_r2 >= max_r2_) {
-      double m = new_r2;
-      int q = 0;
-#ifdef __SSE2__
-      __m128d M = _mm_set1_pd(new_r2);
-      for (; q + 2 <= nt_; q += 2) M = _mm_max_pd(M, _mm_loadu_pd(R2 + q));
-      m = std::max(_mm_cvtsd_f64(M), _mm_cvtsd_f64(_mm_unpackhi_pd(M, M)));
-#endif
-      for (; q < nt_; ++q) m = std::max(m, R2[q]);
-      max_r2_ = m;
-    }
+    max_r2_ = std::max(keep_r2, new_r2);
   }
 
   double max_radius2() const { return max_r2_; }
@@ -636,25 +665,35 @@ class FastCell {
     for (auto* v : {&pnx_, &pny_, &pnz_, &ph_, &pv_, &pv2_}) v->resize(cp + 2, 0.0);
     fx_.resize(3 * (cp + 2));
     plab_.resize(cp + 2);
-    pst_.resize(cp + 2, 0u);
-    bnext_.resize(cp + 2);
-    bu_.resize(cp + 2);
-    nv_.resize(4 * (cp + 2));
+    pscr_.resize(cp + 2, PlaneScratch{0, 0, 0});
+    escr_.resize(3 * (ct + 2));
     mask_.resize(ct / 64 + 2);
   }
 
   int nt_ = 0, np_ = 0, cap_t_ = 0, cap_p_ = 0;
   std::vector<double> vx_, vy_, vz_, r2_, s_;
-  // Per triangle t, four entries from 4 t (the fourth unused), so that a link (u << 2) | j is
-  // the index of slot j of triangle u.
+  // Per triangle t, four entries from 4 t, so that a link (u << 2) | j is the index of slot j
+  // of triangle u; tp_'s fourth entry repeats the first (tp_[sl + 1]: the plane after slot sl).
   std::vector<uint16_t> tp_;  // plane indices
   std::vector<uint32_t> tn_;  // neighbour across edge i: (triangle << 2) | its slot
   std::vector<uint64_t> mask_;               // outside vertices of the current cut
-  std::vector<uint32_t> bu_;                 // per plane: link to the kept side of its boundary edge
-  std::vector<double> pnx_, pny_, pnz_, ph_, pv_, pv2_, fx_, nv_;  // fx_: foot point (h / |n|^2) n
+  std::vector<double> pnx_, pny_, pnz_, ph_, pv_, pv2_, fx_;  // fx_: foot point (h / |n|^2) n
   std::vector<int64_t> plab_;
-  std::vector<uint32_t> pst_;
-  std::vector<uint16_t> rem_, bnext_;
+  // Scratch of a cut, as small structures so that each is one pointer (the cut's loops run
+  // short of registers): per plane on the boundary (stamped with the cut) the plane after it
+  // on the boundary loop and its new triangle; per boundary edge the new vertex, the link to
+  // the kept side and the plane the edge starts.
+  struct PlaneScratch {
+    uint32_t stamp;
+    uint16_t next, tri;
+  };
+  struct EdgeScratch {
+    double x, y, z;
+    uint32_t link, plane;
+  };
+  std::vector<PlaneScratch> pscr_;
+  std::vector<EdgeScratch> escr_;
+  std::vector<uint16_t> rem_;
   std::vector<uint32_t> bnd_;  // boundary slots of the current cut
   std::vector<uint8_t> hole_;
   double eps_ = 0, max_r2_ = 0;
@@ -722,6 +761,7 @@ struct FastScratch {
   CandBuf cb;
   std::vector<int> ax_c[3];
   std::vector<double> ax_g2[3], ax_f2[3], ax_sh[3];
+  std::vector<int64_t> rows;  // gather_ball: point range [m0, m1) per row of blocks
 };
 
 constexpr double kPi = 3.14159265358979323846;
@@ -1064,10 +1104,11 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
   constexpr double kStage1 = 1.9;
   const double spacing = std::cbrt(vol_dom / static_cast<double>(n));
   const double stage1_r2 = kStage1 * kStage1 * spacing * spacing;
-  // Stage 1 without periodic axes: the points with d^2 < hi2 from x (not q itself) to S.cb.
+  // Without periodic axes: the points with lo2 <= d^2 < hi2 from x (q itself too if lo2 = 0)
+  // to S.cb.
   // Per row of blocks (y, z) the x range is the chord of the ball at the row's nearest point,
   // so no per-block tests; the radius margin keeps every block the per-point test needs.
-  auto gather_ball = [&](FastScratch& S, const Vec3& x, int64_t q, double hi2) {
+  auto gather_ball = [&](FastScratch& S, const Vec3& x, int64_t q, double lo2, double hi2) {
     CandBuf& cb = S.cb;
     cb.n = 0;
     cb.nrun = 0;
@@ -1091,54 +1132,86 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
     }
     const double x0 = x.x(), y0 = x.y(), z0 = x.z();
     const double inv_hx = 1.0 / hblk[0], ox = x0 - dlo[0];
-    int cn = 0;
+    // Two passes: first the point range of every row of blocks, then the points. A row's range
+    // is at the end of a long chain (square root, floor, conversion, two loads), and the exit
+    // of its point loop (2-3 pairs) is often mispredicted: in one pass that miss would only be
+    // found at the end of the chain, after ~50 cycles; here the ranges are ready by then.
+    const std::size_t maxrows = static_cast<std::size_t>(r1[1] - r0[1] + 1) * static_cast<std::size_t>(r1[2] - r0[2] + 1);
+    if (S.rows.size() < 2 * maxrows) S.rows.resize(2 * maxrows);
+    int64_t* __restrict rows = S.rows.data();
+    int nr = 0;
+    int64_t total = 0;
     for (int iz = r0[2]; iz <= r1[2]; ++iz) {
       const double gz = S.ax_g2[2][static_cast<std::size_t>(iz - r0[2])];
       if (gz >= hi2m) continue;
       for (int iy = r0[1]; iy <= r1[1]; ++iy) {
         const double gyz = gz + S.ax_g2[1][static_cast<std::size_t>(iy - r0[1])];
-        if (gyz >= hi2m) continue;
         // Blocks whose x gap to the centre is below the half chord w (a relative 1e-12 wider
-        // than needed: far more than the rounding of the block coordinates).
-        const double w = std::sqrt(hi2m - gyz);
+        // than needed: far more than the rounding of the block coordinates). A row the ball
+        // misses (gyz >= hi2m) gets an empty range, without a branch.
+        const double w2 = hi2m - gyz;
+#ifdef __SSE2__
+        const double w = std::sqrt(_mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(w2), _mm_setzero_pd())));
+#else
+        const double w = std::sqrt(std::max(w2, 0.0));
+#endif
         const int ix0 = std::max(r0[0], static_cast<int>(std::floor((ox - w) * inv_hx)));
         const int ix1 = std::min(r1[0], static_cast<int>(std::floor((ox + w) * inv_hx)));
-        if (ix0 > ix1) continue;
+        // ix0 <= ix1 + 1 (x lies in [r0, r1]; ix0 = ix1 + 1 only for x at the upper face and w ~ 0),
+        // so the range [m0, m1) below is empty there, never inverted.
         const int64_t brow = nb[0] * (iy + static_cast<int64_t>(nb[1]) * iz);
-        const int64_t m0 = bstart[brow + ix0], m1 = bstart[brow + ix1 + 1];
-        if (m0 == m1) continue;
-        cb.reserve(cn + static_cast<int>(m1 - m0) + 2);
-        double* __restrict d2v = cb.d2.data();
-        int64_t* __restrict mv = cb.m.data();
-        // Branch free: every point is written at cn, which advances for the points kept.
-        auto put = [&](int64_t m, double d2, int in) {
-          d2v[cn] = d2;
-          mv[cn] = m;
-          cn += in & static_cast<int>(m != q);
-        };
-        int64_t m = m0;
+        const int64_t m0 = bstart[brow + ix0];
+        const int64_t m1 = w2 > 0 ? bstart[brow + ix1 + 1] : m0;
+        rows[2 * nr] = m0;
+        rows[2 * nr + 1] = m1;
+        nr += static_cast<int>(m1 > m0);
+        total += m1 - m0;
+      }
+    }
+    cb.reserve(static_cast<int>(total) + 2);
+    double* __restrict d2v = cb.d2.data();
+    int64_t* __restrict mv = cb.m.data();
+    int cn = 0;
+    // Branch free: every point is written at cn, which advances for the points kept. The
+    // particle itself is kept too (d2 = 0, first in the sorted list): clip_list skips it, which
+    // costs less than a test per point here.
+    auto put = [&](int64_t m, double d2, int in) {
+      d2v[cn] = d2;
+      mv[cn] = m;
+      cn += in;
+    };
+    // shell: also drop the points with d^2 < lo2 (a separate copy, so stage 1 pays no test).
+    auto scan = [&](auto shell) {
+      for (int r = 0; r < nr; ++r) {
+        int64_t m = rows[2 * r];
+        const int64_t m1 = rows[2 * r + 1];
 #ifdef __SSE2__
-        {
-          const __m128d X0 = _mm_set1_pd(x0), Y0 = _mm_set1_pd(y0), Z0 = _mm_set1_pd(z0);
-          const __m128d HI = _mm_set1_pd(hi2);
-          // Pairs up to m1 rounded up (sx, sy, sz are padded by one); the lane past m1 is masked.
-          for (; m < m1; m += 2) {
-            const __m128d px = _mm_sub_pd(_mm_loadu_pd(&sx[m]), X0);
-            const __m128d py = _mm_sub_pd(_mm_loadu_pd(&sy[m]), Y0);
-            const __m128d pz = _mm_sub_pd(_mm_loadu_pd(&sz[m]), Z0);
-            const __m128d d2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(px, px), _mm_mul_pd(py, py)), _mm_mul_pd(pz, pz));
-            const int msk = _mm_movemask_pd(_mm_cmplt_pd(d2, HI));
-            put(m, _mm_cvtsd_f64(d2), msk & 1);
-            put(m + 1, _mm_cvtsd_f64(_mm_unpackhi_pd(d2, d2)), (msk >> 1) & static_cast<int>(m + 1 < m1));
-          }
+        const __m128d X0 = _mm_set1_pd(x0), Y0 = _mm_set1_pd(y0), Z0 = _mm_set1_pd(z0);
+        const __m128d HI = _mm_set1_pd(hi2), LO = _mm_set1_pd(lo2);
+        // Pairs up to m1 rounded up (sx, sy, sz are padded by one); the lane past m1 is masked.
+        for (; m < m1; m += 2) {
+          const __m128d px = _mm_sub_pd(_mm_loadu_pd(&sx[m]), X0);
+          const __m128d py = _mm_sub_pd(_mm_loadu_pd(&sy[m]), Y0);
+          const __m128d pz = _mm_sub_pd(_mm_loadu_pd(&sz[m]), Z0);
+          const __m128d d2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(px, px), _mm_mul_pd(py, py)), _mm_mul_pd(pz, pz));
+          __m128d keep = _mm_cmplt_pd(d2, HI);
+          if constexpr (decltype(shell)::value) keep = _mm_and_pd(keep, _mm_cmpge_pd(d2, LO));
+          const int msk = _mm_movemask_pd(keep);
+          put(m, _mm_cvtsd_f64(d2), msk & 1);
+          put(m + 1, _mm_cvtsd_f64(_mm_unpackhi_pd(d2, d2)), (msk >> 1) & static_cast<int>(m + 1 < m1));
         }
 #endif
         for (; m < m1; ++m) {
           const double px = sx[m] - x0, py = sy[m] - y0, pz = sz[m] - z0;
-          put(m, px * px + py * py + pz * pz, static_cast<int>(px * px + py * py + pz * pz < hi2));
+          const double d2 = px * px + py * py + pz * pz;
+          put(m, d2, static_cast<int>(d2 < hi2) & static_cast<int>(!decltype(shell)::value || d2 >= lo2));
         }
       }
-    }
+    };
+    if (lo2 > 0)
+      scan(std::true_type{});
+    else
+      scan(std::false_type{});
     cb.n = cn;
   };
   // Adds the points (and periodic images) with lo2 <= d^2 < hi2 from x to S.cb.
@@ -1280,7 +1353,7 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
     }
   };
   // Clips S.cell by the candidates in S.cb, nearest first, until one lies beyond 2 R_max.
-  auto clip_list = [&](FastScratch& S, const Vec3& x, double lim2) {
+  auto clip_list = [&](FastScratch& S, const Vec3& x, int64_t q, double lim2) {
     CandBuf& cb = S.cb;
     FastCell& cell = S.cell;
     const int nc = cb.n;
@@ -1317,13 +1390,14 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
       if (bkt[k] * edge >= lim) break;
       const double d2 = cb.d2[k];
       if (d2 >= lim) continue;
-      if (d2 == 0) {  // coincident particles: no bisector
-        cell.set_failed();
-        return;
-      }
       // The same arithmetic as in the gathering, so d2 belongs to exactly this vector (without
       // image shifts: (s + 0) - x0 = s - x0).
       const int64_t m = cb.m[k] & ((int64_t{1} << kRunShift) - 1);
+      if (d2 == 0) {
+        if (m == q) continue;  // the particle itself (an image of it has d2 > 0)
+        cell.set_failed();     // coincident particles: no bisector
+        return;
+      }
       double px, py, pz;
       if (no_shift) {
         px = sx[m] - x.x();
@@ -1351,10 +1425,10 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
     cell.init_box(lo, hi, labels, eps);
     const double r2c = std::min(stage1_r2, 4.0 * cell.max_radius2());
     if (!per[0] && !per[1] && !per[2])
-      gather_ball(S, x, q, r2c);
+      gather_ball(S, x, q, 0.0, r2c);
     else
       gather_range(S, x, q, 0.0, r2c);
-    clip_list(S, x, r2c);
+    clip_list(S, x, q, r2c);
     if (cell.empty() || cell.failed()) return;
     if (is_cyl && std::hypot(x.x(), x.y()) + std::sqrt(cell.max_radius2()) > cyl_r) clip_walls(cell, x);
     if (cell.empty() || cell.failed()) return;
@@ -1363,8 +1437,11 @@ void VoronoiCells::compute(const Vec3List& positions, const std::vector<double>&
     double lo2 = r2c;
     while (!cell.empty() && !cell.failed() && 4.0 * cell.max_radius2() > lo2) {
       const double hi2 = std::min(4.0 * cell.max_radius2(), 4.0 * lo2);
-      gather_range(S, x, q, lo2, hi2);
-      clip_list(S, x, hi2);
+      if (!per[0] && !per[1] && !per[2])
+        gather_ball(S, x, q, lo2, hi2);  // the chord ranges of the outer ball; the inner one is <= 1/8 of it
+      else
+        gather_range(S, x, q, lo2, hi2);
+      clip_list(S, x, q, hi2);
       lo2 = hi2;
     }
   };

@@ -15,12 +15,13 @@
 // cubic) give exact cells.
 // CGAL's Delaunay triangulation is not used: the cell list gives the same neighbour candidates
 // with no triangulation to build and store, and the walls need the clipper anyway.
-// Speed (bench/bench_voronoi.cpp, bench/voronoi_vs_voropp.sh): one thread ~4.3-4.5x voro++ 0.4.6
-// on random points (1e5 points, end to end: ~0.37 s user CPU vs ~1.61 s; ~0.4x its instruction
-// count). Branch mispredictions cost as much as arithmetic here, so the hot loops
-// (candidate gathering, the boundary of the removed patch) are branch free. Cells are
-// independent, so it scales with the OpenMP threads. Memory is linear in N (positions sorted by
-// block, ~N/3 blocks, per-thread scratch only).
+// Speed (bench/bench_voronoi.cpp, bench/voronoi_vs_voropp.sh): one thread ~5.0-5.3x voro++ 0.4.6
+// on random points (1e5 points, end to end: ~0.31 s wall / 0.30 s user CPU vs ~1.61 s / 1.59 s).
+// Branch mispredictions and chains of dependent loads cost as much as arithmetic here, so the
+// hot loops (candidate gathering, the boundary of the removed patch) are branch free and the
+// long chains (a row's range of points, the walk around the removed patch) are kept off the
+// paths that the next step waits on. Cells are independent, so it scales with the OpenMP
+// threads. Memory is linear in N (positions sorted by block, ~N/3 blocks, per-thread scratch).
 //
 // Boundaries (container frame: axis z, origin at the bottom-plate centre):
 // - cylinder: bottom plate z = 0; cylindrical wall approximated by tangent planes of a regular
