@@ -1044,6 +1044,7 @@ void DemSystem::compute_forces_impl(double dth) {
   ka.zl = walls_.lid.z;
   ka.vl = walls_.lid.v;
   const double g = params_.gravity, visc = params_.viscous;
+  const bool damped = visc != 0.0;
   const bool kick = final_kick_;
   const bool fuse = kick && fuse_next_;
   tmoved_.assign(nt, 0.0);
@@ -1172,7 +1173,10 @@ void DemSystem::compute_forces_impl(double dth) {
           double* u1p = u0p + kRecV;
           const __m128d va = _mm_load_pd(u0p), vb = _mm_load_pd(u1p), vc = _mm_load_pd(u0p + 2), vd = _mm_load_pd(u1p + 2);
           D2 vx = _mm_unpacklo_pd(va, vb), vy = _mm_unpackhi_pd(va, vb), vz = _mm_unpacklo_pd(vc, vd);
-          const D2 fx = s2[0] - vm_l * vx, fy = s2[1] - vm_l * vy, fz = s2[2] - vm_l * vz - mg_l;
+          // No settling damping (the vibration): F = sum - m g, not sum - 0 v - m g (the same
+          // values, up to the sign of a zero; one dependency on v fewer).
+          const D2 fx = damped ? s2[0] - vm_l * vx : s2[0], fy = damped ? s2[1] - vm_l * vy : s2[1],
+                   fz = (damped ? s2[2] - vm_l * vz : s2[2]) - mg_l;
           vx = vx + a2_l * fx; vy = vy + a2_l * fy; vz = vz + a2_l * fz;
           vx = vx + a2_l * fx; vy = vy + a2_l * fy; vz = vz + a2_l * fz;
           const D2 v2 = vx * vx + vy * vy + vz * vz;
@@ -1257,9 +1261,9 @@ void DemSystem::compute_forces_impl(double dth) {
             wx0 = wxm[i]; wy0 = wym[i]; wz0 = wzm[i];
           }
         }
-        const double fx = s[0] - visc * m * vx;
-        const double fy = s[1] - visc * m * vy;
-        const double fz = s[2] - visc * m * vz - m * g;
+        const double fx = damped ? s[0] - visc * m * vx : s[0];
+        const double fy = damped ? s[1] - visc * m * vy : s[1];
+        const double fz = (damped ? s[2] - visc * m * vz : s[2]) - m * g;
         const double tx = s[3], ty = s[4], tz = s[5];
         if (!sse_fused) {
           Fx[i] = fx; Fy[i] = fy; Fz[i] = fz;
