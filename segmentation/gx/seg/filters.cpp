@@ -8,11 +8,8 @@ namespace gx::seg {
 
 void gaussian_blur(Volume& v, double sigma) {
   if (!(sigma > 0)) return;
-  const int rad = std::max(1, int(std::ceil(4 * sigma)));
-  std::vector<double> w(2 * rad + 1);
-  double s = 0;
-  for (int i = -rad; i <= rad; ++i) s += (w[i + rad] = std::exp(-0.5 * i * i / (sigma * sigma)));
-  for (double& x : w) x /= s;
+  int rad;
+  const std::vector<double> w = gaussian_kernel(sigma, rad);
   const int n[3] = {v.nx, v.ny, v.nz};
   const std::size_t stride[3] = {1, std::size_t(v.nx), std::size_t(v.nx) * v.ny};
   for (int ax = 0; ax < 3; ++ax) {

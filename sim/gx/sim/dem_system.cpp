@@ -208,7 +208,6 @@ void DemSystem::update_band() {
   }
   band_part_ = part_;
   band_list_gen_ = list_gen_;
-
 }
 
 void DemSystem::compute_forces(bool advance_history) {
@@ -429,7 +428,6 @@ struct KernelArgs {
   double* pxi;
   double* wxi;
   std::size_t n;
-  ContactModelSpec spec;
   PairCoefficients pp, pw;
   batch::BatchCoefficients bpp, bpw;
   DampingPrefactors dp_pp, dp_pw;
@@ -470,7 +468,6 @@ void force_rows(const KernelArgs& a, std::size_t begin, std::size_t end, double*
   double* __restrict pxi = a.pxi;
   double* __restrict wxi = a.wxi;
   const std::size_t n = a.n;
-  const ContactModelSpec spec = a.spec;
   const PairCoefficients pw = a.pw;
   const batch::BatchCoefficients bc = a.bpp;
   const DampingPrefactors dp_pw = a.dp_pw;
@@ -1024,7 +1021,6 @@ void DemSystem::compute_forces_impl(double dth) {
   ka.pxi = hist_.pair_xi.data();
   ka.wxi = hist_.wall_xi.data();
   ka.n = n;
-  ka.spec = params_.model;
   ka.pp = pp_;
   ka.pw = pw_;
   ka.bpp = batch::batch_coefficients(pp_, params_.model);
@@ -1070,11 +1066,11 @@ void DemSystem::compute_forces_impl(double dth) {
   double* recv = rec_v(rec_, n);
   const double m0 = n ? p_.mass[0] : 0.0, im0 = n ? p_.inv_mass[0] : 0.0, ii0 = n ? p_.inv_inertia[0] : 0.0;
 
-  // Block-fused integration (the usual pass of a run): each thread integrates its rows right after
-  // the force loop has finished their block, while their records and force buffers are still in
-  // L1/L2, instead of one more pass over all particles after a barrier (that pass streamed ~300
-  // bytes per particle from L3 and was a quarter of a step). Thread t's rows [part_[t], band_[t])
-  // wait until the lower threads have finished their force loops.
+  // Block-fused integration (the usual pass of a run): each thread integrates its own force rows,
+  // block by block right after their forces, instead of equal rows in one more pass after a
+  // barrier (with the contact-balanced force rows, a third of each thread's rows sat on the other
+  // core's data, and the upper thread waited at the barrier: 2 threads, 63 GPa, +25 %). Thread t's
+  // rows [part_[t], band_[t]) wait until the lower threads have finished their force loops.
   if (sse_fused && (band_part_ != part_ || band_list_gen_ != list_gen_)) update_band();
   if (force_done_n_ < nt) {
     force_done_.reset(new std::atomic<int>[static_cast<std::size_t>(nt)]);
@@ -1105,6 +1101,12 @@ void DemSystem::compute_forces_impl(double dth) {
       }
     }
     const bool block_fused = sse_fused && tn == nt;
+    // The static partition of `omp for schedule(static)`: the rows of the fallback force loop
+    // (fewer threads than asked for) and of the integration after the barrier (not block-fused).
+    const std::size_t chunk = n / static_cast<std::size_t>(tn), extra = n % static_cast<std::size_t>(tn);
+    const std::size_t ut = static_cast<std::size_t>(t);
+    const std::size_t begin = ut * chunk + std::min(ut, extra);
+    const std::size_t end = begin + chunk + (ut < extra ? 1 : 0);
     // Reduction in thread order (deterministic), plus gravity and the settling damping, and the
     // kicks; each buffer entry is cleared once read. Rows [r0, r1); buffers [u0, u1] (the others
     // are zero for these rows: adding +0 changes no sum, so the bits do not depend on the set).
@@ -1142,25 +1144,15 @@ void DemSystem::compute_forces_impl(double dth) {
         double* const recv_l = recv;
         const double* const ref_l = ref;
         // Components of particles i, i + 1 of an AoS buffer with stride 6, transposed from three
-        // two-double loads per particle, added to s2; the buffer's entries are cleared.
-        auto add_comps = [&](double* b, std::size_t i, D2 s2[6]) __attribute__((always_inline)) {
+        // two-double loads per particle, into s2 (first buffer: the sum starts from its value, not
+        // from 0 + value) or added to it; the buffer's entries are cleared.
+        auto take_comps = [&](double* b, std::size_t i, D2 s2[6], bool first) __attribute__((always_inline)) {
           double* p0 = b + kBuf * i;
           double* p1 = p0 + kBuf;
           for (int h = 0; h < kComp; h += 2) {
             const __m128d a = _mm_loadu_pd(p0 + h), c = _mm_loadu_pd(p1 + h);
-            s2[h] = s2[h] + D2(_mm_unpacklo_pd(a, c));
-            s2[h + 1] = s2[h + 1] + D2(_mm_unpackhi_pd(a, c));
-          }
-          for (int c = 0; c < 12; ++c) p0[c] = 0.0;
-        };
-        // The same for the first buffer: the sum starts from its value (not from 0 + value).
-        auto first_comps = [&](double* b, std::size_t i, D2 s2[6]) __attribute__((always_inline)) {
-          double* p0 = b + kBuf * i;
-          double* p1 = p0 + kBuf;
-          for (int h = 0; h < kComp; h += 2) {
-            const __m128d a = _mm_loadu_pd(p0 + h), c = _mm_loadu_pd(p1 + h);
-            s2[h] = _mm_unpacklo_pd(a, c);
-            s2[h + 1] = _mm_unpackhi_pd(a, c);
+            s2[h] = first ? D2(_mm_unpacklo_pd(a, c)) : s2[h] + D2(_mm_unpacklo_pd(a, c));
+            s2[h + 1] = first ? D2(_mm_unpackhi_pd(a, c)) : s2[h + 1] + D2(_mm_unpackhi_pd(a, c));
           }
           for (int c = 0; c < 12; ++c) p0[c] = 0.0;
         };
@@ -1217,14 +1209,13 @@ void DemSystem::compute_forces_impl(double dth) {
           double* const b = bufs[u0];
           for (; i_from + 2 <= r1; i_from += 2) {
             D2 s2[6];
-            first_comps(b, i_from, s2);
+            take_comps(b, i_from, s2, true);
             pair(i_from, s2);
           }
         } else {
           for (; i_from + 2 <= r1; i_from += 2) {
             D2 s2[6];
-            first_comps(bufs[u0], i_from, s2);
-            for (int u = u0 + 1; u <= u1; ++u) add_comps(bufs[u], i_from, s2);
+            for (int u = u0; u <= u1; ++u) take_comps(bufs[u], i_from, s2, u == u0);
             pair(i_from, s2);
           }
         }
@@ -1340,10 +1331,6 @@ void DemSystem::compute_forces_impl(double dth) {
       } else {
         // Fewer threads than asked for (OpenMP may do that): static rows, and no inner list (its
         // per-thread parts belong to the partition).
-        const std::size_t chunk = n / static_cast<std::size_t>(tn), extra = n % static_cast<std::size_t>(tn);
-        const std::size_t ut = static_cast<std::size_t>(t);
-        const std::size_t begin = ut * chunk + std::min(ut, extra);
-        const std::size_t end = begin + chunk + (ut < extra ? 1 : 0);
         KernelArgs kt = ka;
         kt.inner_mode = 0;
         force_rows<TM, Mono>(kt, begin, end, buf.data(), acc, tscratch_[t], no_block);
@@ -1356,12 +1343,7 @@ void DemSystem::compute_forces_impl(double dth) {
     tcontacts_[t] = acc.contacts;
     if (!block_fused) {
 #pragma omp barrier
-      // Rows of this thread: the static partition of `omp for schedule(static)`, all buffers.
-      const std::size_t chunk = n / static_cast<std::size_t>(tn), extra = n % static_cast<std::size_t>(tn);
-      const std::size_t ut = static_cast<std::size_t>(t);
-      const std::size_t begin = ut * chunk + std::min(ut, extra);
-      const std::size_t end = begin + chunk + (ut < extra ? 1 : 0);
-      integrate_rows(begin, end, 0, nt - 1);
+      integrate_rows(begin, end, 0, nt - 1);  // the static rows, all buffers
     }
 #if GX_SIM_HAVE_D2
     if (sse_fused) {
