@@ -240,6 +240,9 @@ void Protocol::resume() {
   std::istringstream rs(state_.rng_state);
   rs >> rng_;
   writer_->resume_at(static_cast<std::size_t>(state_.frames_written));
+  // The progress line shows the packing fraction of the last frame, which the checkpoint does not hold;
+  // the current one stands in for it until the next frame (it printed 0 before).
+  last_phi_ = global_packing_fraction(*sys_);
 }
 
 void Protocol::save_checkpoint() {
