@@ -19,7 +19,6 @@ inline double overlap1(double a, double b, double lo, double hi) {
   return std::max(0.0, std::min(b, hi) - std::max(a, lo));
 }
 
-
 // The x and y passes of gaussian_blur on one page (n x n), in place, borders replicated.
 void blur_page_xy(float* page, int n, const std::vector<double>& w, int rad) {
   for (int pass = 0; pass < 2; ++pass) {
