@@ -29,7 +29,6 @@ if(NOT tomlplusplus_FOUND)
   add_library(tomlplusplus::tomlplusplus ALIAS PkgConfig::TOMLPP)
 endif()
 
-set(GX_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "The project's shared/ folder (fixtures, spec, data)")
 
 add_subdirectory(src)
 add_subdirectory(analysis)

@@ -1,7 +1,9 @@
 # Tests mirror the source tree: tests/io <-> src, tests/analysis <-> analysis, ...
 # Each folder's *.cpp files form one GoogleTest executable; tests/cli/*.sh are end-to-end scripts.
 include(GoogleTest)
-set(GX_TEST_DEFS GX_SHARED_DIR="${GX_SHARED_DIR}" GX_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+# The suite's data lives in the repository: tests/data/*/SOURCE.md says where each came from.
+set(GX_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set(GX_TEST_DEFS GX_TEST_DATA_DIR="${GX_TEST_DATA_DIR}" GX_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     GX_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
 function(gx_add_test_folder folder)
@@ -28,12 +30,14 @@ gx_add_test_folder(sim gx::sim gx::ana gx::io)
 gx_add_test_folder(segmentation gx::seg gx::ana gx::io)
 gx_add_test_folder(compare gx::cmp gx::ana gx::io)
 
-# End-to-end command-line tests: each script gets the bin dir, the shared dir and a scratch dir.
+# End-to-end command-line tests: each script gets the bin dir, the test-data dir and a scratch dir.
 file(GLOB GX_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
 foreach(script ${GX_CLI_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME cli.${name}
-           COMMAND bash ${script} ${CMAKE_BINARY_DIR}/bin ${GX_SHARED_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_scratch/${name}
+           COMMAND bash ${script} ${CMAKE_BINARY_DIR}/bin ${GX_TEST_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_scratch/${name}
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-  set_tests_properties(cli.${name} PROPERTIES LABELS cli)
+  # Exit 77: the tool the script needs is missing. ctest reports it SKIPPED (never a pass), and
+  # tools/test.sh fails when any test was skipped.
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli SKIP_RETURN_CODE 77)
 endforeach()

@@ -6,7 +6,11 @@ PKGS=(build-essential cmake pkg-config
       libhdf5-dev libopencv-dev libtiff-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
       libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
       python3 python3-numpy python3-scipy python3-h5py python3-mdanalysis
-      lammps)  # lammps: the independent cross-check of the order metrics (tests/cli)
+      lammps python3-paraview)
+# lammps: the independent cross-check of the order metrics and LAMMPS read_dump of our dumps;
+# python3-paraview: VTK's readers and paraview.simple open our .vtp/.pvd; python3-mdanalysis opens
+# our dumps and H5MD files (tests/cli/interop_*.sh). None may be missing: tools/test.sh fails on a
+# skipped test.
 # Reference tools of the benchmarks (bench/*.sh): `tools/install_deps.sh --bench`.
 if [ "${1:-}" = "--bench" ]; then
   PKGS+=(voro++ liggghts python3-skimage linux-perf valgrind)

@@ -1,4 +1,4 @@
-// Minimal readers for the order-metric fixtures (../shared/fixtures/orientorder): the extended
+// Minimal readers for the order-metric fixtures (tests/data/orientorder): the extended
 // XYZ files (Lattice, Origin, pbc; species pos velo) and the per-particle reference CSVs. Local to
 // the tests on purpose: the metric tests must not depend on the production reader.
 #pragma once
@@ -17,7 +17,7 @@
 namespace gx::test {
 
 inline std::string fixture_path(const std::string& name) {
-  return std::string(GX_SHARED_DIR) + "/fixtures/orientorder/" + name;
+  return std::string(GX_TEST_DATA_DIR) + "/orientorder/" + name;
 }
 
 // Quoted value of key="..." in an extxyz comment line.

@@ -1,5 +1,5 @@
 // Gaussian coarse-graining (coarse_grain.hpp): the reference grid of
-// ../shared/fixtures/orientorder/cg_random_dense_open.csv (h = S6 of random_dense_open, r = 0.5),
+// tests/data/orientorder/cg_random_dense_open.csv (h = S6 of random_dense_open, r = 0.5),
 // analytic single-particle values, truncation, 0/0 -> NaN, central slices.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Every reference fixture of ../shared/fixtures/orientorder reproduced per particle.
+// Every reference fixture of tests/data/orientorder reproduced per particle.
 // Tolerance 1e-12 absolute: the fixtures' README states the independent implementation and LAMMPS
 // agree to about 1e-15 (S6 to 2e-14), and the CSVs carry 17 significant digits.
 #include <gtest/gtest.h>

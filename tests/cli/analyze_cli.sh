@@ -2,9 +2,9 @@
 # analyze end to end: CSV columns, JSON summary (F6 against the fixture's summary.csv), .h5 output
 # readable by h5py with the metrics, exit codes for bad input (3) and usage (2), no output left behind.
 set -euo pipefail
-bin=$(cd "$1" && pwd); shared=$(cd "$2" && pwd); scratch=$3
+bin=$(cd "$1" && pwd); data=$(cd "$2" && pwd); scratch=$3
 rm -rf "$scratch"; mkdir -p "$scratch"; cd "$scratch"
-fx=$shared/fixtures/orientorder
+fx=$data/orientorder
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 "$bin/analyze" "$fx/hcp_noise01_open.xyz" --csv pp.csv --json s.json -o out.h5 -q
@@ -32,7 +32,7 @@ PY
 
 # A measured packing without a container (Finney): metrics computed, no packing fraction invented,
 # outer Voronoi cells reported as cut by an unknown boundary.
-"$bin/analyze" "$shared/data/finney_pack/finney_pack_4021.csv" --unit mm --json finney.json -q
+"$bin/analyze" "$data/finney_pack/finney_pack_4021.csv" --unit mm --json finney.json -q
 /usr/bin/python3 - <<'PY'
 import json
 s = json.load(open("finney.json"))["summary"]

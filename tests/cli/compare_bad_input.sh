@@ -2,7 +2,7 @@
 # compare on bad input and bad usage: a one-line message naming the problem, a distinct exit code
 # (2 usage, 3 bad input, 4 no match), and no output folder (nor temporary) left behind.
 # Different diameters warn and continue (exit 0, in units of d).
-# Args: $1 bin dir, $2 shared dir, $3 scratch dir.
+# Args: $1 bin dir, $2 test-data dir (tests/data), $3 scratch dir.
 set -u
 BIN=$1; S=$3
 rm -rf "$S"; mkdir -p "$S"

@@ -5,7 +5,7 @@
 # sampling scatter ~0.01), the distances lie at the noise floor, every report and figure file
 # exists (PNG, PDF, .dat, .gp), report.json's schema, the stdout summary, the HTML is
 # self-contained, and a re-run replaces OUT atomically.
-# Args: $1 bin dir, $2 shared dir, $3 scratch dir.
+# Args: $1 bin dir, $2 test-data dir (tests/data), $3 scratch dir.
 set -u
 BIN=$1; S=$3
 rm -rf "$S"; mkdir -p "$S"

@@ -5,14 +5,14 @@
 # F6_exp, and the distances must sit at the noise floor.
 # The experiment comes out of the segmentation in metres (2.3 mm beads) while the trajectory is
 # dimensionless (d = 1): --units-d compares both in units of d.
-# Skips (exit 0, "SKIP") when the segmentation tools are not built (GX_WITH_SEGMENTATION=OFF).
-# Args: $1 bin dir, $2 shared dir, $3 scratch dir.
+# Skips (exit 77, SKIPPED in ctest) when the segmentation tools are not built (GX_WITH_SEGMENTATION=OFF).
+# Args: $1 bin dir, $2 test-data dir (tests/data), $3 scratch dir.
 set -u
 BIN=$1; S=$3
 rm -rf "$S"; mkdir -p "$S"
 PY=/usr/bin/python3
 for t in compare xct-synth xct2centroids; do
-  if [ ! -x "$BIN/$t" ]; then echo "compare_xct_known_answer: SKIP ($t not built)"; exit 0; fi
+  if [ ! -x "$BIN/$t" ]; then echo "compare_xct_known_answer: $t not built: SKIPPED"; exit 77; fi
 done
 fail=0
 K=9

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # gx-convert on bad input and bad usage: exit 3 (bad input) or 2 (usage), a one-line message
 # naming the file, and no output (nor temporary) left behind.
-# Args: $1 bin dir, $2 shared dir, $3 scratch dir.
+# Args: $1 bin dir, $2 test-data dir (tests/data), $3 scratch dir.
 set -u
-BIN=$1; SHARED=$2; S=$3
+BIN=$1; DATA=$2; S=$3
 rm -rf "$S"; mkdir -p "$S"
 CONVERT="$BIN/gx-convert"
 fail=0
@@ -38,7 +38,7 @@ expect 3 "$S/o.csv" "radius of particle id 2" -- "$S/zero_radius.csv" -o "$S/o.c
 expect 3 "$S/o.pvd" "coincident particles id 4 and id 9" -- "$S/coincident.dump" -o "$S/o.pvd"
 expect 3 "$S/o.h5" "missing column radius" -- "$S/no_radius.dump" -o "$S/o.h5"
 expect 3 "$S/o.h5" "no file matches" -- "$S/nodump.*" -o "$S/o.h5"
-expect 3 "$S/o.h5" "outside the cylinder" -- "$SHARED/data/finney_pack/finney_pack_4021.csv" --cylinder-radius 5 -o "$S/o.h5"
+expect 3 "$S/o.h5" "outside the cylinder" -- "$DATA/finney_pack/finney_pack_4021.csv" --cylinder-radius 5 -o "$S/o.h5"
 expect 2 "$S/o.h5" "usage error" --
 expect 2 "$S/o.h5" "usage error" -- "$S/one.csv"
 expect 2 "$S/o.foo" "unknown output format" -- "$S/one.csv" -o "$S/o.foo"

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
-# Interoperability with LAMMPS itself (skipped when `lmp` is not installed):
+# Interoperability with LAMMPS itself (exit 77, SKIPPED, when `lmp` is not installed):
 #  1. a dump written by LAMMPS (dump custom id type x y z vx vy vz radius xs ys zs xu yu zu, time
 #     yes, 3 frames, shuffled rows are sorted by id) imports with every value as LAMMPS printed it;
 #  2. the dump gx-convert writes is read back by LAMMPS read_dump, positions and velocities intact.
-# Args: $1 bin dir, $2 shared dir, $3 scratch dir.
+# Args: $1 bin dir, $2 test-data dir (tests/data), $3 scratch dir.
 set -eu
-BIN=$(cd "$1" && pwd); SHARED=$2; S=$3
+BIN=$(cd "$1" && pwd); DATA=$2; S=$3
 rm -rf "$S"; mkdir -p "$S"
-if ! command -v lmp > /dev/null; then echo "convert_lammps_dump: lmp not installed, skipped"; exit 0; fi
+if ! command -v lmp > /dev/null; then echo "convert_lammps_dump: lmp not installed: SKIPPED"; exit 77; fi
 cd "$S"
 cat > gen.in <<'LMP'
 units si

@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
-# ParaView reads what gx-convert writes (skipped when python3-paraview is not installed): a VTP
+# ParaView reads what gx-convert writes (exit 77, SKIPPED, when python3-paraview is not installed): a VTP
 # through VTK's vtkXMLPolyDataReader with every array checked against the CSV export, and a PVD
 # through paraview.simple.PVDReader with its time steps.
-# Args: $1 bin dir, $2 shared dir, $3 scratch dir.
+# Args: $1 bin dir, $2 test-data dir (tests/data), $3 scratch dir.
 set -eu
-BIN=$1; SHARED=$2; S=$3
+BIN=$1; DATA=$2; S=$3
 rm -rf "$S"; mkdir -p "$S"
-if ! /usr/bin/python3 -c "import vtkmodules.vtkIOXML" 2> /dev/null; then
-  echo "convert_paraview: python3-paraview/VTK not installed, skipped"; exit 0
+if ! /usr/bin/python3 -c "import vtkmodules.vtkIOXML, paraview.simple" 2> /dev/null; then
+  echo "convert_paraview: python3-paraview not installed: SKIPPED"; exit 77
 fi
-XYZ="$SHARED/fixtures/orientorder/fcc111_slab_periodic_xy.xyz"
+XYZ="$DATA/orientorder/fcc111_slab_periodic_xy.xyz"
 "$BIN/gx-convert" "$XYZ" -o "$S/slab.vtp" 2> "$S/log"
 "$BIN/gx-convert" "$XYZ" -o "$S/slab.csv" 2>> "$S/log"
 /usr/bin/python3 - "$S/slab.vtp" "$S/slab.csv" <<'PY'
@@ -38,8 +38,7 @@ for step in 0 10 20; do
     "$step" > "$S/d.$step"
 done
 "$BIN/gx-convert" "$S/d.%d" -o "$S/run.pvd" 2>> "$S/log"
-if /usr/bin/python3 -c "import paraview.simple" 2> /dev/null; then
-  /usr/bin/python3 - "$S/run.pvd" <<'PY' 2> "$S/pv.err" || { cat "$S/pv.err"; exit 1; }
+/usr/bin/python3 - "$S/run.pvd" <<'PY' 2> "$S/pv.err" || { cat "$S/pv.err"; exit 1; }
 import sys
 from paraview.simple import PVDReader, servermanager
 p = PVDReader(FileName=sys.argv[1])
@@ -51,5 +50,4 @@ q6 = d.GetPointData().GetArray("c_q6")
 assert (q6.GetValue(0), q6.GetValue(1)) == (0.5, 0.25)
 print("ParaView reads the PVD: 3 time steps")
 PY
-fi
 echo "convert_paraview: all checks passed"

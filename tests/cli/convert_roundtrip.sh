@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # gx-convert good conversions: fixture XYZ -> h5 -> dump -> CSV with every position, velocity-free
 # radius and id intact (checked against the XYZ text by python3); a dump pattern -> PVD; CSV in
-# mm -> VTP. Args: $1 bin dir, $2 shared dir, $3 scratch dir.
+# mm -> VTP. Args: $1 bin dir, $2 test-data dir (tests/data), $3 scratch dir.
 set -eu
-BIN=$1; SHARED=$2; S=$3
+BIN=$1; DATA=$2; S=$3
 rm -rf "$S"; mkdir -p "$S"
 CONVERT="$BIN/gx-convert"
-XYZ="$SHARED/fixtures/orientorder/fcc111_slab_periodic_xy.xyz"
+XYZ="$DATA/orientorder/fcc111_slab_periodic_xy.xyz"
 
 "$CONVERT" "$XYZ" -o "$S/slab.h5" 2> "$S/log"
 "$CONVERT" "$S/slab.h5" -o "$S/slab.dump" 2>> "$S/log"

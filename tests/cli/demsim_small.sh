@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # demsim end to end: a tiny protocol (200 spheres, E x 1e-3, 4 periods) writes a valid sim.h5;
 # interrupt + resume; export-liggghts; exit codes for bad configuration and bad --initial.
-# Args: BIN_DIR SHARED_DIR SCRATCH_DIR
+# Args: BIN_DIR DATA_DIR SCRATCH_DIR
 set -u
 BIN="$(cd "$1" && pwd)"; SCRATCH="$3"
 mkdir -p "$SCRATCH"; cd "$SCRATCH" || exit 1

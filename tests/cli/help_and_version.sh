@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every tool prints its help on stdout and exits 0 for --help (also for a subcommand's --help);
 # an unknown option is a usage error (exit 2) with a one-line message on stderr.
-# Args: BIN_DIR SHARED_DIR SCRATCH_DIR
+# Args: BIN_DIR DATA_DIR SCRATCH_DIR
 set -u
 bin=$1
 fail=0

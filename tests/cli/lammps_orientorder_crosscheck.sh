@@ -4,9 +4,9 @@
 # LAMMPS itself makes (bench/lammps_gen_random_dense.in). Tolerance 1e-10 per particle (the
 # fixtures agree with LAMMPS to ~1e-15; the dump carries 17 significant digits).
 set -euo pipefail
-bin=$(cd "$1" && pwd); shared=$2; scratch=$3
+bin=$(cd "$1" && pwd); data=$2; scratch=$3
 here=$(cd "$(dirname "$0")/../.." && pwd)
-command -v lmp >/dev/null || { echo "lmp (Debian lammps) is not installed: tools/install_deps.sh installs it" >&2; exit 1; }
+command -v lmp >/dev/null || { echo "lmp (Debian lammps) is not installed (tools/install_deps.sh installs it): SKIPPED"; exit 77; }
 rm -rf "$scratch"; mkdir -p "$scratch"; cd "$scratch"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 N=3000

@@ -1,8 +1,8 @@
 #!/bin/bash
 # xct2centroids on bad inputs: exit code 3, a one-line message naming the file, no output left.
-# Args: bin dir, shared dir, scratch dir.
+# Args: bin dir, test-data dir (tests/data), scratch dir.
 set -uo pipefail
-BIN=$1; SHARED=$2; S=$3
+BIN=$1; DATA=$2; S=$3
 rm -rf "$S"; mkdir -p "$S"
 fail=0
 expect() {  # expect CODE NAME ARGS...
@@ -21,7 +21,7 @@ expect() {  # expect CODE NAME ARGS...
 expect 3 missing "$S/nope.tif"
 printf 'not a tiff' > "$S/junk.tif"; expect 3 junk "$S/junk.tif"
 head -c 20000 "$S/good.tif" > "$S/trunc.tif"; expect 3 truncated "$S/trunc.tif"
-expect 3 two_d "$SHARED/data/als_slices/100_bead_pack.tif"
+expect 3 two_d "$DATA/als_slices/100_bead_pack.tif"
 printf 'ObjectType = Image\nNDims = 3\nDimSize = 100000 100000 100000\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n0123' > "$S/huge.mha"
 expect 3 absurd_header --unit voxel "$S/huge.mha"
 printf 'ObjectType = Image\nNDims = 4\nDimSize = 8 8 8 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n' > "$S/four.mha"

@@ -1,8 +1,8 @@
 #!/bin/bash
 # xct-synth -> xct2centroids round trip: recall/precision and centre RMS against the ground truth,
-# exp.h5 + CSV + QA images written. Args: bin dir, shared dir, scratch dir.
+# exp.h5 + CSV + QA images written. Args: bin dir, test-data dir (tests/data), scratch dir.
 set -euo pipefail
-BIN=$1; SHARED=$2; S=$3
+BIN=$1; DATA=$2; S=$3
 rm -rf "$S"; mkdir -p "$S"
 "$BIN/xct-synth" --generate 200 --generate-seed 4 --voxels-per-diameter 13 --preset moderate -o "$S/scan.tif" 2> "$S/synth.log"
 dims=$(grep -o '([0-9]*x[0-9]*x[0-9]*' "$S/synth.log" | tr -d '(' | tr 'x' ' ')

@@ -15,7 +15,7 @@ namespace {
 using gx::test::expect_input_error;
 using gx::test::ScratchDir;
 
-const std::string kFinney = std::string(GX_SHARED_DIR) + "/data/finney_pack/finney_pack_4021.csv";
+const std::string kFinney = std::string(GX_TEST_DATA_DIR) + "/finney_pack/finney_pack_4021.csv";
 
 TEST(CentresCsv, FinneyPackingInMillimetres) {
   gx::ReadOptions o;

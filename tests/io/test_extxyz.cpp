@@ -1,4 +1,4 @@
-// Extended XYZ reader: every fixture of shared/fixtures/orientorder (N, periodic flags, box, ids,
+// Extended XYZ reader: every fixture of tests/data/orientorder (N, periodic flags, box, ids,
 // velocities, radii, provenance) and generated files for every option and every bad case.
 #include <gtest/gtest.h>
 
@@ -16,7 +16,7 @@ namespace {
 using gx::test::expect_input_error;
 using gx::test::ScratchDir;
 
-const std::string kFixtures = std::string(GX_SHARED_DIR) + "/fixtures/orientorder/";
+const std::string kFixtures = std::string(GX_TEST_DATA_DIR) + "/orientorder/";
 
 struct FixtureCase {
   const char* name;

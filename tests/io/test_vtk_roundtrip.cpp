@@ -174,7 +174,7 @@ TEST(Pvd, FailureLeavesNoFile) {
 // Fixture XYZ -> H5MD -> LAMMPS dump -> read back: positions, velocities, ids, radii, box exact.
 TEST(RoundTrip, XyzToH5ToDump) {
   ScratchDir dir;
-  const std::string xyz = std::string(GX_SHARED_DIR) + "/fixtures/orientorder/fcc111_slab_periodic_xy.xyz";
+  const std::string xyz = std::string(GX_TEST_DATA_DIR) + "/orientorder/fcc111_slab_periodic_xy.xyz";
   gx::Trajectory a = gx::read_any(xyz);
   auto h5 = dir.file("slab.h5");
   gx::write_h5md(h5, a);

@@ -1,5 +1,5 @@
 // Gaussian coarse-graining of a per-particle field (seed paper eqs 10-11, as fixed by
-// ../shared/spec/metrics.md):
+// docs/metrics.md "Coarse-graining"):
 //   phi_i(d) = exp(-|d|^2 / (2 r_i^2)) / ((2 pi)^{3/2} r_i^3)   for |d| <= w = cutoff * r_i (3 r_i),
 //              0 beyond (truncated, NOT renormalised: the kernel keeps 97.07 % of its mass),
 //   r_i = the particle radius (the paper's eq 11 lacks the 1/r^3 normalisation; that literal

@@ -1,4 +1,5 @@
-// Granular temperature per particle (seed paper eq 12, as fixed by ../shared/spec/metrics.md):
+// Granular temperature per particle (seed paper eq 12, as fixed by docs/metrics.md
+// "Granular temperature"):
 //   ensemble E(i) = {i} + N12(i) (n = 13, default) or N12(i) alone (n = 12, include_self = false);
 //   GT_a(i) = (1/n) sum_{k in E(i)} (v_k,a - mean_{E(i)} v_a)^2, a = x, y, z (population variance
 //   of the raw velocities, no mean-flow subtraction beyond the ensemble mean);

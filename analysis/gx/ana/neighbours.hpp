@@ -1,6 +1,6 @@
 // k nearest neighbours of every particle (the N12 of the seed paper, eqs 3, 6-9, 12).
 //
-// Definition (../shared/spec/metrics.md, "Neighbours"): N_k(i) = the k particles j != i with the
+// Definition (docs/metrics.md "Neighbours"): N_k(i) = the k particles j != i with the
 // smallest |r_j - r_i|; self excluded by index; ties broken by (squared distance, then index); no
 // distance cutoff (a particle at a free surface still gets k neighbours). Periodic axes of a box
 // container (Container::Kind::box with box.periodic[a]) use minimum-image bonds on those axes only;

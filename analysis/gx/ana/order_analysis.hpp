@@ -1,6 +1,7 @@
 // Facade over the metric back-end: the whole per-particle metric set of the seed paper for one
-// frame, computed the same way for experiment and simulation (../shared/spec/metrics.md decides
-// every definition). Used by `analyze`, `demsim --until-F6`, and `compare`.
+// frame, computed the same way for experiment and simulation (docs/metrics.md decides every
+// definition; per-region F6: docs/metrics.md "Order index" and "Regions"). Used by `analyze`,
+// `demsim --until-F6`, and `compare`.
 //
 // Per particle: Q4, Q6 (eq 4), W-hat4, W-hat6 (eq 5), S6 (eq 7), f6 (eq 9), structure class,
 // region (paper Fig. 3), granular temperature (eq 12, needs velocities). Per frame: F6 (eq 8) over

@@ -1,4 +1,4 @@
-// Order index of the seed paper (eqs 6-9, as fixed by ../shared/spec/metrics.md):
+// Order index of the seed paper (eqs 6-9, as fixed by docs/metrics.md "Order index"):
 //   CosSimi(i, j) = Re[sum_{m=-6..6} q6m(i) conj(q6m(j))] / (|q6(i)| |q6(j)|)      (eq 6)
 //                   (0 when either vector is zero, i.e. Q6 < 1e-6)
 //   S6(i) = sum_{j in N12(i)} CosSimi(i, j), range -12..12, not clamped             (eq 7)

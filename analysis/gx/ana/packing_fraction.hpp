@@ -1,4 +1,4 @@
-// Global packing fraction of ../shared/spec/metrics.md ("Packing fraction"): particle volume over
+// Global packing fraction of docs/metrics.md "Packing fraction": particle volume over
 // the container volume up to the bed height, phi = sum_i (4/3 pi r_i^3) / V_container(H).
 //
 // Every sphere counts whole (spheres do not cross the plate or the wall in a real packing; a

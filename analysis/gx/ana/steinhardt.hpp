@@ -1,5 +1,5 @@
 // Steinhardt bond-orientational order parameters per particle (seed paper eqs 2-5, as fixed by
-// ../shared/spec/metrics.md):
+// docs/metrics.md "Steinhardt parameters"):
 //   q_lm(i)  = (1/k) sum_{j in N_k(i)} Y_l^m(r_ij / |r_ij|)       (eq 3; the MEAN, not the sum)
 //   Q_l(i)   = sqrt(4 pi/(2l+1) sum_{m=-l..l} |q_lm(i)|^2)          (eq 4)
 //   W-hat_l  = Re sum_{m1+m2+m3=0} (l l l; m1 m2 m3) q_lm1 q_lm2 q_lm3 / (sum_m |q_lm|^2)^{3/2}

@@ -1,6 +1,6 @@
-// Structure classes on (Q6, W-hat4) and W-hat6 (paper Figs. 5-7; ../shared/spec/metrics.md).
+// Structure classes on (Q6, W-hat4) and W-hat6 (paper Figs. 5-7; docs/metrics.md "Structure classes").
 //
-// Reference points (perfect lattices, 12 neighbours, metrics.md):
+// Reference points (perfect lattices, 12 neighbours, docs/metrics.md "Steinhardt parameters"):
 //   FCC (Q6 0.5745, W4 -0.1593), HCP (0.4848, 0.1341), surface hexagon (0.3619, -0.1586).
 // classify_structure(): nearest reference in the scaled (Q6, W4) plane,
 //   dist^2 = ((Q6 - Q6_ref) / q6_scale)^2 + ((W4 - W4_ref) / w4_scale)^2,
@@ -49,7 +49,7 @@ struct StructureReference {
   int32_t cls;
   double q6, w4;
 };
-// FCC, HCP, surface hexagon reference points (metrics.md values).
+// FCC, HCP, surface hexagon reference points (docs/metrics.md "Steinhardt parameters" values).
 extern const StructureReference kStructureReferences[3];
 
 int32_t classify_structure(double q6, double w4, double w6, const StructureClassOptions& options = {});

@@ -1,5 +1,5 @@
 // Per-particle Voronoi cells bounded by the container: the local packing fraction of
-// ../shared/spec/metrics.md ("Packing fraction"): phi_i = V_particle / V_cell = (4/3 pi r_i^3) / V_cell.
+// docs/metrics.md "Packing fraction": phi_i = V_particle / V_cell = (4/3 pi r_i^3) / V_cell.
 //
 // Method (voro++ style, no Delaunay): each cell starts as the container's bounding box around the
 // particle and is clipped by the bisector half-space of every neighbour candidate, nearest first.
