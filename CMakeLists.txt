@@ -22,6 +22,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)  # base64 of binary VTK arrays
 find_package(tomlplusplus CONFIG QUIET)
 if(NOT tomlplusplus_FOUND)
   find_package(PkgConfig REQUIRED)

@@ -12,6 +12,7 @@
 
 #include "gx/atomic_file.hpp"
 #include "gx/cli_main.hpp"
+#include "gx/version.hpp"
 #include "gx/errors.hpp"
 #include "gx/formats.hpp"
 #include "gx/h5md.hpp"
@@ -110,6 +111,19 @@ int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::st
   return 0;
 }
 
+// Provenance of sim.h5: the tool, its command line and the file the run started from (--initial,
+// else --like, else the protocol file) with its checksum.
+gx::Provenance run_provenance(int argc, char** argv, const ConfigOptions& o) {
+  gx::Provenance p;
+  p.tool = "demsim";
+  p.version = gx::version();
+  p.command_line = gx::command_line(argc, argv);
+  p.input_path = !o.initial.empty() ? o.initial : !o.like.empty() ? o.like : o.protocol;
+  if (!p.input_path.empty()) p.input_sha256 = gx::sha256_file(p.input_path);
+  p.created = gx::utc_now_iso8601();
+  return p;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -131,12 +145,12 @@ int main(int argc, char** argv) {
     add_config_options(exp, eo);
     exp->add_option("-o,--output", deck_dir, "output folder of the deck")->required();
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
-    (void)gx::command_line;
 
     if (*run) {
       const gx::sim::Config cfg = build_config(ro);
       if (ckpt.empty()) ckpt = out + ".ckpt";
       gx::sim::Protocol proto(cfg, out, ckpt);
+      proto.set_provenance(run_provenance(argc, argv, ro));
       gx::sim::print_settings(std::cerr, proto.settings());
       if (!ro.initial.empty()) {
         gx::Trajectory t = gx::read_any(ro.initial);

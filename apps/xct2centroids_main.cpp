@@ -59,6 +59,14 @@ void write_outputs(const Output& o, const std::vector<Bead>& beads, const Contai
   p.observables["voxel_size"] = vs_m;
   p.observables["container_radius"] = cf.r_inner * vs_m;
   p.observables["container_tilt_deg"] = std::acos(std::min(1.0, std::abs(cf.axis_dir.z()))) * 180 / M_PI;
+  p.units["voxel_size"] = p.units["container_radius"] = "m";
+  p.units["container_tilt_deg"] = "deg";
+  // The container is seen up to the top of the field of view: that is the height on record.
+  if (auto it = params.find("seg.volume.nz"); it != params.end() && std::abs(cf.axis_dir.z()) > 0.5) {
+    const double top = (std::stod(it->second) - 0.5 - cf.axis_point.z()) / cf.axis_dir.normalized().z();
+    p.container.cylinder.height = (top - cf.s_plate) * vs_m;
+    params["seg.container.height_source"] = "top of the field of view (the container may be taller)";
+  }
   p.provenance = prov;
   container_to_params(cf, params);
   gx::Trajectory t;

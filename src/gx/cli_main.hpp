@@ -12,6 +12,7 @@
 #include <string>
 
 #include "gx/errors.hpp"
+#include "gx/version.hpp"
 
 namespace gx {
 
@@ -63,6 +64,30 @@ inline bool parse_or_help(CLI::App& app, int argc, char** argv) {
     app.exit(e);
     return false;
   }
+}
+
+// The options every tool spells and means the same way (README, "Common options"):
+// --version, -q/--quiet (no progress on stderr), -v/--verbose (more detail on stderr) and, for
+// tools that run threads, --threads N (0: all cores). The footer shows an example command line.
+struct CommonOptions {
+  bool quiet = false;
+  int verbose = 0;
+  int threads = 0;
+};
+
+inline void add_common_options(CLI::App& app, CommonOptions& o, bool with_threads, const std::string& example) {
+  app.set_version_flag("--version", std::string(app.get_name()) + " (granxtal) " + gx::version());
+  app.add_flag("-q,--quiet", o.quiet, "no progress or summary on stderr (errors still go there)");
+  app.add_flag("-v,--verbose", o.verbose, "more detail on stderr (repeat for more)");
+  if (with_threads)
+    app.add_option("--threads", o.threads, "OpenMP threads (0: all cores)")->check(CLI::Range(0, 1024));
+  app.footer("Example:\n  " + example + "\n\nExit codes: 0 ok, 1 runtime failure, 2 usage, 3 bad input, 4 no match / quality gate failed.");
+}
+
+// An old spelling kept for one release: parsed into the same variable, not shown by --help.
+template <class T>
+void add_hidden_alias(CLI::App& app, const std::string& name, T& target) {
+  app.add_option(name, target)->group("");
 }
 
 // Full command line as one string, for provenance.

@@ -31,8 +31,17 @@ Trajectory read_centres_csv(const std::string& path, const ReadOptions& options 
 void write_vtp(const std::string& path, const Packing& frame);
 // PVD collection pointing to one VTP per frame (files NAME_0000.vtp ... beside it).
 void write_pvd(const std::string& path, const Trajectory& trajectory);
-// LAMMPS text dump ("ITEM: ATOMS id type x y z radius [vx vy vz] fields..."), all frames.
-void write_lammps_dump(const std::string& path, const Trajectory& trajectory);
+struct DumpWriteOptions {
+  // Write "ITEM: TIME" before each "ITEM: TIMESTEP", as LAMMPS `dump_modify time yes` does. Off by
+  // default, like LAMMPS: MDAnalysis 2.4's LAMMPSDUMP reader expects ITEM: TIMESTEP first and
+  // fails on the extra item. Frames whose times are all 0 never get it.
+  bool time = false;
+};
+// LAMMPS text dump ("ITEM: ATOMS id type x y z radius [vx vy vz] fields..."), all frames. LAMMPS
+// needs atom ids >= 1: when frame 0 has an id < 1 every id is written as id + lammps_id_offset().
+void write_lammps_dump(const std::string& path, const Trajectory& trajectory, const DumpWriteOptions& options = {});
+// 0 when every id of the frame is >= 1, else 1 - (smallest id): what write_lammps_dump adds.
+int64_t lammps_id_offset(const Packing& frame);
 // CSV of centres: id,x,y,z,r (metres unless unit_scale given: value written = metres / scale).
 void write_centres_csv(const std::string& path, const Packing& frame, double unit_scale = 1.0);
 

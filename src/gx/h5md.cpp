@@ -583,16 +583,17 @@ class Reader {
           p.int_fields[int_field_names_[j]].assign(ifields[j].begin() + k * n, ifields[j].begin() + (k + 1) * n);
         for (std::size_t j = 0; j < observable_names_.size(); ++j) p.observables[observable_names_[j]] = obs[j][k];
         p.container = container_;
-        if (has_lid_) p.container.cylinder.lid_z = lid[k];
+        if (has_lid_) p.container.cylinder.lid_z = lid[k] * lid_factor_;
         if (!edges.empty()) {
           const double* e = edges.data() + (edges_time_dependent_ ? k * esz : 0);
           Vec3 ed = edges_matrix_ ? Vec3(e[0], e[4], e[8]) : Vec3(e[0], e[1], e[2]);
           p.container.box.hi = p.container.box.lo + ed * edges_factor_;
         }
-        if (has_box_lo_) p.container.box.lo = Vec3(blo[3 * k], blo[3 * k + 1], blo[3 * k + 2]);
-        if (has_box_hi_) p.container.box.hi = Vec3(bhi[3 * k], bhi[3 * k + 1], bhi[3 * k + 2]);
+        if (has_box_lo_) p.container.box.lo = Vec3(blo[3 * k], blo[3 * k + 1], blo[3 * k + 2]) * box_lo_factor_;
+        if (has_box_hi_) p.container.box.hi = Vec3(bhi[3 * k], bhi[3 * k + 1], bhi[3 * k + 2]) * box_hi_factor_;
         p.length_unit = length_unit_;
         p.provenance = provenance_;
+        p.units = units_;
         validate(p, frame);
       }
     } catch (const H5Fail& e) {
@@ -816,6 +817,7 @@ class Reader {
       H5T_class_t c = dataset_class(d);
       element(p, {n_}, false);
       (c == H5T_INTEGER ? int_field_names_ : field_names_).push_back(name);
+      if (std::string u = unit_of(p + "/value"); !u.empty()) units_[name] = u;
     }
 
     if (is_group(file_, "/observables")) {
@@ -826,15 +828,16 @@ class Reader {
         auto dims = dataset_dims(d);
         if (name == "box_lo" || name == "box_hi") {
           element(p, {3}, true);
-          if (length_unit_factor(p + "/value") != 1.0) bad(p + "/value: unit must be m");
+          (name == "box_lo" ? box_lo_factor_ : box_hi_factor_) = length_unit_factor(p + "/value");
           (name == "box_lo" ? has_box_lo_ : has_box_hi_) = true;
         } else if (dims.size() == 1) {
           element(p, {}, false);
           if (name == "lid_z") {
-            if (length_unit_factor(p + "/value") != 1.0) bad(p + "/value: unit must be m");
+            lid_factor_ = length_unit_factor(p + "/value");
             has_lid_ = true;
           } else {
             observable_names_.push_back(name);
+            if (std::string u = unit_of(p + "/value"); !u.empty()) units_[name] = u;
           }
         }  // other shapes: ignored (docs/formats.md)
       }
@@ -924,13 +927,16 @@ class Reader {
         } else {
           bad(cp + ": unknown container kind '" + kind + "'");
         }
-        container_.cylinder.radius = attr_read_double(g, "radius");
-        container_.cylinder.height = attr_read_double(g, "height");
-        container_.cylinder.lid_z = attr_read_double(g, "lid_z");
+        double f = 1.0;  // metres per stored unit (the mdanalysis profile stores nm)
+        if (attr_exists(g, "unit") && !length_factor(attr_read_string(g, "unit"), &f))
+          bad(cp + ": unsupported length unit '" + attr_read_string(g, "unit") + "'");
+        container_.cylinder.radius = attr_read_double(g, "radius") * f;
+        container_.cylinder.height = attr_read_double(g, "height") * f;
+        container_.cylinder.lid_z = attr_read_double(g, "lid_z") * f;
         auto lo = attr_read_doubles(g, "lo"), hi = attr_read_doubles(g, "hi"), per = attr_read_doubles(g, "periodic");
         if (lo.size() != 3 || hi.size() != 3 || per.size() != 3) bad(cp + ": lo, hi and periodic must hold 3 values");
-        container_.box.lo = Vec3(lo[0], lo[1], lo[2]);
-        container_.box.hi = Vec3(hi[0], hi[1], hi[2]);
+        container_.box.lo = Vec3(lo[0], lo[1], lo[2]) * f;
+        container_.box.hi = Vec3(hi[0], hi[1], hi[2]) * f;
         for (int i = 0; i < 3; ++i) container_.box.periodic[i] = per[i] != 0.0;
       } catch (const H5Fail& e) {
         bad(cp + ": " + e.what());
@@ -974,6 +980,8 @@ class Reader {
   PerParticle radius_, id_, flags_;
   std::vector<std::string> field_names_, int_field_names_, observable_names_;
   bool has_lid_ = false, has_box_lo_ = false, has_box_hi_ = false;
+  double lid_factor_ = 1.0, box_lo_factor_ = 1.0, box_hi_factor_ = 1.0;  // metres per stored unit
+  std::map<std::string, std::string> units_;  // unit attributes of fields and observables
   std::string edges_path_;
   bool edges_time_dependent_ = false, edges_matrix_ = false;
   Container container_;
@@ -1028,6 +1036,20 @@ struct StreamCore {
   std::string length_unit;
   Provenance provenance;
   std::vector<std::string> field_names, int_field_names, observable_names;
+  std::map<std::string, std::string> units;  // of fields and observables, by name
+  // Profile: the particle group and the unit strings of the stored numbers (the values are scaled
+  // to them by write_h5md before they reach the writer).
+  std::string group = kParticleGroup;
+  const char* length_u = "m";
+  const char* velocity_u = "m s-1";
+  const char* time_u = "s";
+  std::string step_path() const { return group + "/position/step"; }
+  std::string time_path() const { return group + "/position/time"; }
+
+  const char* unit_of(const std::string& name) const {
+    auto it = units.find(name);
+    return it == units.end() || it->second.empty() ? nullptr : it->second.c_str();
+  }
 
   Handle step, time, position, velocity, flags, edges, lid_z, box_lo, box_hi;
   std::vector<Handle> fields, int_fields, observables;
@@ -1042,7 +1064,9 @@ struct StreamCore {
     has_velocity = f.has_velocity();
     has_flags = !f.flags.empty();
     container = f.container;
+    if (container.kind != Container::Kind::box) container.box = frame_bounds(f);  // lo/hi of frame 0
     length_unit = f.length_unit;
+    units = f.units;
     provenance = f.provenance;
     for (const auto& kv : f.fields) {
       check_name(kv.first, "field");
@@ -1111,8 +1135,8 @@ struct StreamCore {
     Handle d = dataset_create_extendible(g, "value", file_type, row, frames_hint);
     if (unit) attr_string(d, "unit", unit);
     // step and time are shared by hard links: one sampling for every element (H5MD 1.1 allows it).
-    ckerr(H5Lcreate_hard(file, kStepPath, g, "step", H5P_DEFAULT, H5P_DEFAULT), "link step into " + name);
-    ckerr(H5Lcreate_hard(file, kTimePath, g, "time", H5P_DEFAULT, H5P_DEFAULT), "link time into " + name);
+    ckerr(H5Lcreate_hard(file, step_path().c_str(), g, "step", H5P_DEFAULT, H5P_DEFAULT), "link step into " + name);
+    ckerr(H5Lcreate_hard(file, time_path().c_str(), g, "time", H5P_DEFAULT, H5P_DEFAULT), "link time into " + name);
     return d;
   }
 
@@ -1136,7 +1160,7 @@ struct StreamCore {
       attr_string(c, "name", "granxtal");
       attr_string(c, "version", gx::version());
     }
-    Handle all = group_create(file, kParticleGroup);
+    Handle all = group_create(file, group);
     Handle box = group_create(all, "box");
     attr_int(box, "dimension", 3);
     std::vector<std::string> boundary(3, "none");
@@ -1147,32 +1171,34 @@ struct StreamCore {
     Handle pos = group_create(all, "position");
     step = dataset_create_extendible(pos, "step", H5T_STD_I64LE, {}, frames_hint);
     time = dataset_create_extendible(pos, "time", H5T_IEEE_F64LE, {}, frames_hint);
-    attr_string(time, "unit", "s");
+    attr_string(time, "unit", time_u);
     position = dataset_create_extendible(pos, "value", H5T_IEEE_F64LE, {n, 3}, frames_hint);
-    attr_string(position, "unit", "m");
-    if (container.kind == Container::Kind::box) edges = element(box, "edges", H5T_IEEE_F64LE, {3, 3}, "m");
-    if (has_velocity) velocity = element(all, "velocity", H5T_IEEE_F64LE, {n, 3}, "m s-1");
+    attr_string(position, "unit", length_u);
+    if (container.kind == Container::Kind::box) edges = element(box, "edges", H5T_IEEE_F64LE, {3, 3}, length_u);
+    if (has_velocity) velocity = element(all, "velocity", H5T_IEEE_F64LE, {n, 3}, velocity_u);
     {
       dataset_write_full(all, "radius", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, radius.data());
       Handle r = dataset_open(all, "radius");
-      attr_string(r, "unit", "m");
+      attr_string(r, "unit", length_u);
       dataset_write_full(all, "id", H5T_STD_I64LE, H5T_NATIVE_INT64, {n}, ids.data());
     }
     if (has_flags) flags = element(all, "flags", H5T_STD_U32LE, {n}, nullptr);
-    for (const auto& name : field_names) fields.push_back(element(all, name, H5T_IEEE_F64LE, {n}, nullptr));
-    for (const auto& name : int_field_names) int_fields.push_back(element(all, name, H5T_STD_I32LE, {n}, nullptr));
+    for (const auto& name : field_names) fields.push_back(element(all, name, H5T_IEEE_F64LE, {n}, unit_of(name)));
+    for (const auto& name : int_field_names) int_fields.push_back(element(all, name, H5T_STD_I32LE, {n}, unit_of(name)));
 
     Handle obs = group_create(file, "/observables");
-    for (const auto& name : observable_names) observables.push_back(element(obs, name, H5T_IEEE_F64LE, {}, nullptr));
-    if (container.kind == Container::Kind::cylinder) lid_z = element(obs, "lid_z", H5T_IEEE_F64LE, {}, "m");
-    box_lo = element(obs, "box_lo", H5T_IEEE_F64LE, {3}, "m");
-    box_hi = element(obs, "box_hi", H5T_IEEE_F64LE, {3}, "m");
+    for (const auto& name : observable_names)
+      observables.push_back(element(obs, name, H5T_IEEE_F64LE, {}, unit_of(name)));
+    if (container.kind == Container::Kind::cylinder) lid_z = element(obs, "lid_z", H5T_IEEE_F64LE, {}, length_u);
+    box_lo = element(obs, "box_lo", H5T_IEEE_F64LE, {3}, length_u);
+    box_hi = element(obs, "box_hi", H5T_IEEE_F64LE, {3}, length_u);
 
     Handle par = group_create(file, "/parameters");
     attr_string(par, "length_unit", length_unit);
     {
       Handle c = group_create(par, "container");
       attr_string(c, "kind", kind_name(container.kind));
+      attr_string(c, "unit", length_u);  // of radius, height, lid_z, lo, hi
       attr_double(c, "radius", container.cylinder.radius);
       attr_double(c, "height", container.cylinder.height);
       attr_double(c, "lid_z", container.cylinder.lid_z);
@@ -1275,8 +1301,9 @@ struct StreamCore {
       dataset_write_row(observables[j], t, H5T_NATIVE_DOUBLE, &v, observable_names[j]);
     }
     if (lid_z.valid()) dataset_write_row(lid_z, t, H5T_NATIVE_DOUBLE, &f.container.cylinder.lid_z, "lid_z");
-    dataset_write_row(box_lo, t, H5T_NATIVE_DOUBLE, f.container.box.lo.data(), "box_lo");
-    dataset_write_row(box_hi, t, H5T_NATIVE_DOUBLE, f.container.box.hi.data(), "box_hi");
+    const Box bounds = frame_bounds(f);
+    dataset_write_row(box_lo, t, H5T_NATIVE_DOUBLE, bounds.lo.data(), "box_lo");
+    dataset_write_row(box_hi, t, H5T_NATIVE_DOUBLE, bounds.hi.data(), "box_hi");
     if (edges.valid()) {
       Vec3 e = f.container.box.edges();
       double m[9] = {e.x(), 0, 0, 0, e.y(), 0, 0, 0, e.z()};
@@ -1350,12 +1377,46 @@ void H5mdStreamWriter::close() {
   }
 }
 
-void write_h5md(const std::string& path, const Trajectory& trajectory) {
+namespace {
+// The trajectory in the units of MDAnalysis' H5MD reader (nm, ps, nm/ps): it refuses "m". Lengths
+// of the container and fields/observables whose unit is "m" or "m2 s-2" are scaled with them.
+Trajectory to_mdanalysis_units(const Trajectory& in) {
+  constexpr double L = 1e9, T = 1e12, V = L / T;
+  Trajectory t = in;
+  for (Packing& p : t.frames) {
+    for (auto& x : p.position) x *= L;
+    for (auto& x : p.velocity) x *= V;
+    for (auto& r : p.radius) r *= L;
+    p.time *= T;
+    Cylinder& c = p.container.cylinder;
+    c.radius *= L;
+    c.height *= L;
+    c.lid_z *= L;
+    p.container.box.lo *= L;
+    p.container.box.hi *= L;
+    for (auto& [name, unit] : p.units) {
+      const double f = unit == "m" ? L : unit == "m s-1" ? V : unit == "m2 s-2" ? V * V : 1.0;
+      if (f == 1.0) continue;
+      if (auto it = p.fields.find(name); it != p.fields.end())
+        for (double& v : it->second) v *= f;
+      if (auto it = p.observables.find(name); it != p.observables.end()) it->second *= f;
+      unit = unit == "m" ? "nm" : unit == "m s-1" ? "nm ps-1" : "nm2 ps-2";
+    }
+  }
+  return t;
+}
+
+void write_h5md_profiled(const std::string& path, const Trajectory& trajectory, const char* group,
+                         const char* length_u, const char* velocity_u, const char* time_u) {
   quiet_hdf5();
   if (trajectory.frames.empty()) throw Error("cannot write " + path + ": trajectory has no frames");
   AtomicOutput out(path);
   StreamCore w;
   w.path = path;
+  w.group = group;
+  w.length_u = length_u;
+  w.velocity_u = velocity_u;
+  w.time_u = time_u;
   w.flush_each = false;
   w.frames_hint = trajectory.frames.size();
   w.take_layout(trajectory.frames.front());
@@ -1367,6 +1428,15 @@ void write_h5md(const std::string& path, const Trajectory& trajectory) {
     w.fail(e.what());
   }
   out.commit();
+}
+}  // namespace
+
+void write_h5md(const std::string& path, const Trajectory& trajectory, H5mdProfile profile) {
+  if (profile == H5mdProfile::mdanalysis) {
+    write_h5md_profiled(path, to_mdanalysis_units(trajectory), "/particles/trajectory", "nm", "nm ps-1", "ps");
+    return;
+  }
+  write_h5md_profiled(path, trajectory, kParticleGroup, "m", "m s-1", "s");
 }
 
 }  // namespace gx

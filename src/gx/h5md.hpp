@@ -10,7 +10,11 @@
 namespace gx {
 
 // Writes the whole trajectory to `path` through a temporary file and a rename.
-void write_h5md(const std::string& path, const Trajectory& trajectory);
+// Profile of the file written: granxtal (SI units, /particles/all; docs/formats.md) or mdanalysis
+// (the same layout under /particles/trajectory in nm, ps and nm/ps, the units MDAnalysis' H5MD
+// reader knows, so that mda.Universe("x.h5md") opens it; read back by read_h5md as SI).
+enum class H5mdProfile { granxtal, mdanalysis };
+void write_h5md(const std::string& path, const Trajectory& trajectory, H5mdProfile profile = H5mdProfile::granxtal);
 
 // Reads every frame of an H5MD file written by us or compatible (read_h5md_frame reads one).
 // Throws InputError for non-HDF5/truncated files, missing datasets, wrong shapes, N changing

@@ -406,7 +406,13 @@ Trajectory read_lammps_dump(const std::string& path_or_pattern, const ReadOption
   return traj;
 }
 
-void write_lammps_dump(const std::string& path, const Trajectory& trajectory) {
+int64_t lammps_id_offset(const Packing& frame) {
+  int64_t lo = std::numeric_limits<int64_t>::max();
+  for (int64_t id : frame.id) lo = std::min(lo, id);
+  return frame.id.empty() || lo >= 1 ? 0 : 1 - lo;
+}
+
+void write_lammps_dump(const std::string& path, const Trajectory& trajectory, const DumpWriteOptions& options) {
   if (trajectory.frames.empty()) throw Error("write_lammps_dump: no frames to write to " + path);
   const Packing& f0 = trajectory.frames.front();
   for (const auto& [name, v] : f0.fields)
@@ -418,8 +424,9 @@ void write_lammps_dump(const std::string& path, const Trajectory& trajectory) {
       throw Error("write_lammps_dump: field name '" + name + "' cannot be a dump column");
   const bool with_v = f0.has_velocity();
   const bool with_flags = !f0.flags.empty();
-  const bool with_time = std::any_of(trajectory.frames.begin(), trajectory.frames.end(),
-                                     [](const Packing& p) { return p.time != 0; });
+  const bool with_time = options.time && std::any_of(trajectory.frames.begin(), trajectory.frames.end(),
+                                                     [](const Packing& p) { return p.time != 0; });
+  const int64_t id_offset = lammps_id_offset(f0);
   std::string header = "ITEM: ATOMS id type x y z radius";
   if (with_v) header += " vx vy vz";
   if (with_flags) header += " flags";
@@ -444,31 +451,11 @@ void write_lammps_dump(const std::string& path, const Trajectory& trajectory) {
       if (!p.int_fields.count(name) || p.int_fields.at(name).size() != n) lacks("field " + name);
     if (p.radius.size() != n || p.id.size() != n) lacks("radii or ids");
 
-    // Box: the container's, else a box around the container/data so that OVITO shows it.
-    Vec3 lo, hi;
-    std::array<bool, 3> periodic{false, false, false};
-    if (p.container.kind == Container::Kind::box) {
-      lo = p.container.box.lo;
-      hi = p.container.box.hi;
-      periodic = p.container.box.periodic;
-    } else {
-      lo = Vec3::Constant(std::numeric_limits<double>::infinity());
-      hi = -lo;
-      for (std::size_t i = 0; i < n; ++i) {
-        lo = lo.cwiseMin(p.position[i] - Vec3::Constant(p.radius[i]));
-        hi = hi.cwiseMax(p.position[i] + Vec3::Constant(p.radius[i]));
-      }
-      if (n == 0) lo = hi = Vec3::Zero();
-      if (p.container.kind == Container::Kind::cylinder) {
-        const double R = p.container.cylinder.radius;
-        lo.x() = std::min(lo.x(), -R);
-        lo.y() = std::min(lo.y(), -R);
-        hi.x() = std::max(hi.x(), R);
-        hi.y() = std::max(hi.y(), R);
-        lo.z() = std::min(lo.z(), 0.0);
-        if (std::isfinite(p.container.cylinder.height)) hi.z() = std::max(hi.z(), p.container.cylinder.height);
-      }
-    }
+    // Box: the container's, else a box around the container and the data so that OVITO shows it.
+    const Box bounds = frame_bounds(p);
+    const Vec3& lo = bounds.lo;
+    const Vec3& hi = bounds.hi;
+    const std::array<bool, 3>& periodic = bounds.periodic;
     s.clear();
     using text::format_double;
     if (with_time) s += "ITEM: TIME\n" + format_double(p.time) + "\n";
@@ -487,7 +474,7 @@ void write_lammps_dump(const std::string& path, const Trajectory& trajectory) {
       if (name != "type") il.push_back(&p.int_fields.at(name));
     for (std::size_t i = 0; i < n; ++i) {
       s.clear();
-      s += std::to_string(p.id[i]);
+      s += std::to_string(p.id[i] + id_offset);
       s += ' ';
       s += type ? std::to_string((*type)[i]) : std::string("1");
       for (int a = 0; a < 3; ++a) s += ' ' + format_double(p.position[i][a]);

@@ -98,10 +98,20 @@ struct Packing {
   std::map<std::string, std::vector<double>> fields;
   std::map<std::string, std::vector<int32_t>> int_fields;
   std::map<std::string, double> observables;  // F6, F6_cw, F6_bw, F6_core, packing_fraction, ...
+  // Unit of a field or observable in H5MD notation ("m", "m2 s-2", "J"), by name; a name that is
+  // not here is dimensionless. Written as the `unit` attribute of its dataset and read back.
+  std::map<std::string, std::string> units;
 
   std::size_t size() const { return position.size(); }
   bool has_velocity() const { return !velocity.empty(); }
 };
+
+// Axis-aligned bounds of a frame (metres, non-periodic): a box container's box; for a cylinder the
+// union of the container ([-R, R]^2 x [0, lid or height]) and the spheres; for no container the
+// spheres' bounding box (centre +- radius); bounds already set in container.box (hi > lo on every
+// axis, e.g. read from a file) are kept. What box_lo/box_hi, the dump's BOX BOUNDS and the
+// container's lo/hi record.
+Box frame_bounds(const Packing& frame);
 
 // T frames of the same N particles (ids in the same order in every frame) plus run parameters.
 struct Trajectory {

@@ -1,14 +1,22 @@
-// ParaView output (formats.hpp: write_vtp, write_pvd). VTK XML PolyData, ASCII data arrays: one
-// vertex per sphere; point arrays radius, id, velocity (3 components), flags and every field;
-// field data TimeValue, step and every observable. Use the Point Gaussian representation with
-// "Scale by array = radius" (and scale factor 1) to see spheres of the true size.
+// ParaView output (formats.hpp: write_vtp, write_pvd). VTK XML PolyData: one vertex per sphere;
+// point arrays radius, id, velocity (3 components), flags and every field; field data TimeValue,
+// step and every observable. Arrays are ASCII (readable, exact: shortest round-trip text), except a
+// Float64 array holding NaN or Inf (an empty region's F6, a cut cell's phi_voronoi): VTK's ASCII
+// parser stops at "nan" and then reads 0 points, so such an array is written inline binary
+// (base64 of a UInt64 byte count and the little-endian doubles), which VTK reads as NaN exactly.
+// Use the Point Gaussian representation with "Scale by array = radius" (and scale factor 1) to see
+// spheres of the true size.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <openssl/evp.h>
 
 #include "gx/errors.hpp"
 #include "gx/formats.hpp"
@@ -53,6 +61,45 @@ void data_array(text::TextOut& out, const char* type, const std::string& name, i
   out << "        </DataArray>\n";
 }
 
+// Base64 of [UInt64 byte count][doubles, little endian]: VTK's uncompressed inline binary.
+std::string base64_block(const std::vector<double>& v) {
+  static_assert(sizeof(double) == 8, "IEEE doubles");
+  const uint64_t bytes = v.size() * sizeof(double);
+  std::string raw(sizeof bytes + bytes, '\0');
+  std::memcpy(raw.data(), &bytes, sizeof bytes);
+  if (bytes) std::memcpy(raw.data() + sizeof bytes, v.data(), bytes);
+  std::string b64(4 * ((raw.size() + 2) / 3) + 1, '\0');
+  const int len = EVP_EncodeBlock(reinterpret_cast<unsigned char*>(b64.data()),
+                                  reinterpret_cast<const unsigned char*>(raw.data()), static_cast<int>(raw.size()));
+  b64.resize(static_cast<std::size_t>(len));
+  return b64;
+}
+
+// A Float64 array: ASCII when every value is finite, else inline binary (see the file comment).
+// `extra` holds further attributes (NumberOfTuples for field data); `indent` the element's indent.
+template <class Fn>
+void float64_array(text::TextOut& out, const std::string& name, int components, std::size_t count, Fn value,
+                   const std::string& extra = "", const char* indent = "        ") {
+  bool finite = true;
+  for (std::size_t i = 0; i < count && finite; ++i) finite = std::isfinite(value(i));
+  if (finite && extra.empty()) {
+    data_array(out, "Float64", name, components, count, [&](std::size_t i) { return text::format_double(value(i)); });
+    return;
+  }
+  std::string s = std::string(indent) + "<DataArray type=\"Float64\" Name=\"" + xml_escape(name) + "\"";
+  if (components > 1) s += " NumberOfComponents=\"" + std::to_string(components) + "\"";
+  s += extra;
+  if (finite) {
+    s += " format=\"ascii\">";
+    for (std::size_t i = 0; i < count; ++i) s += (i ? " " : "") + text::format_double(value(i));
+  } else {
+    std::vector<double> v(count);
+    for (std::size_t i = 0; i < count; ++i) v[i] = value(i);
+    s += " format=\"binary\">" + base64_block(v);
+  }
+  out << s + "</DataArray>\n";
+}
+
 void check_sizes(const Packing& p, const std::string& path) {
   const std::size_t n = p.size();
   auto bad = [&](const std::string& what) { throw Error("write_vtp: " + what + " has the wrong size (" + path + ")"); };
@@ -67,37 +114,34 @@ void check_sizes(const Packing& p, const std::string& path) {
 }
 
 void write_vtp_to(text::TextOut& out, const Packing& p) {
-  using text::format_double;
   const std::size_t n = p.size();
   out << "<?xml version=\"1.0\"?>\n"
          "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
          "  <PolyData>\n"
          "    <FieldData>\n";
-  auto field_scalar = [&](const char* type, const std::string& name, const std::string& value) {
-    out << "      <DataArray type=\"" + std::string(type) + "\" Name=\"" + xml_escape(name) +
-               "\" NumberOfTuples=\"1\" format=\"ascii\">" + value + "</DataArray>\n";
+  auto field_scalar = [&](const std::string& name, double value) {
+    float64_array(out, name, 1, 1, [&](std::size_t) { return value; }, " NumberOfTuples=\"1\"", "      ");
   };
-  field_scalar("Float64", "TimeValue", format_double(p.time));
-  field_scalar("Int64", "step", std::to_string(p.step));
-  for (const auto& [name, v] : p.observables) field_scalar("Float64", name, format_double(v));
+  field_scalar("TimeValue", p.time);
+  out << "      <DataArray type=\"Int64\" Name=\"step\" NumberOfTuples=\"1\" format=\"ascii\">" +
+             std::to_string(p.step) + "</DataArray>\n";
+  for (const auto& [name, v] : p.observables) field_scalar(name, v);
   out << "    </FieldData>\n";
   out << "    <Piece NumberOfPoints=\"" + std::to_string(n) + "\" NumberOfVerts=\"" + std::to_string(n) +
              "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
   out << "      <PointData Scalars=\"radius\"" + std::string(p.has_velocity() ? " Vectors=\"velocity\"" : "") + ">\n";
-  data_array(out, "Float64", "radius", 1, n, [&](std::size_t i) { return format_double(p.radius[i]); });
+  float64_array(out, "radius", 1, n, [&](std::size_t i) { return p.radius[i]; });
   data_array(out, "Int64", "id", 1, n, [&](std::size_t i) { return std::to_string(p.id[i]); });
   if (p.has_velocity())
-    data_array(out, "Float64", "velocity", 3, 3 * n,
-               [&](std::size_t k) { return format_double(p.velocity[k / 3][static_cast<int>(k % 3)]); });
+    float64_array(out, "velocity", 3, 3 * n, [&](std::size_t k) { return p.velocity[k / 3][static_cast<int>(k % 3)]; });
   if (!p.flags.empty())
     data_array(out, "UInt32", "flags", 1, n, [&](std::size_t i) { return std::to_string(p.flags[i]); });
   for (const auto& [name, v] : p.fields)
-    data_array(out, "Float64", name, 1, n, [&](std::size_t i) { return format_double(v[i]); });
+    float64_array(out, name, 1, n, [&](std::size_t i) { return v[i]; });
   for (const auto& [name, v] : p.int_fields)
     data_array(out, "Int32", name, 1, n, [&](std::size_t i) { return std::to_string(v[i]); });
   out << "      </PointData>\n      <Points>\n";
-  data_array(out, "Float64", "Points", 3, 3 * n,
-             [&](std::size_t k) { return format_double(p.position[k / 3][static_cast<int>(k % 3)]); });
+  float64_array(out, "Points", 3, 3 * n, [&](std::size_t k) { return p.position[k / 3][static_cast<int>(k % 3)]; });
   out << "      </Points>\n      <Verts>\n";
   data_array(out, "Int64", "connectivity", 1, n, [&](std::size_t i) { return std::to_string(i); });
   data_array(out, "Int64", "offsets", 1, n, [&](std::size_t i) { return std::to_string(i + 1); });

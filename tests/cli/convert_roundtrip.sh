@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# gx-convert good conversions: fixture XYZ -> h5 -> dump -> CSV with every position, velocity-free
+# gx-convert good conversions: fixture XYZ -> h5 -> dump -> CSV with every position, velocity,
 # radius and id intact (checked against the XYZ text by python3); a dump pattern -> PVD; CSV in
 # mm -> VTP. Args: $1 bin dir, $2 test-data dir (tests/data), $3 scratch dir.
 set -eu
@@ -23,7 +23,7 @@ assert len(rows) == n, (len(rows), n)
 for i in range(n):
     t = lines[2 + i].split()
     r = rows[i]
-    assert int(r["id"]) == i
+    assert int(r["id"]) == i + 1  # the dump holds LAMMPS ids (>= 1): xyz line index + 1
     assert float(r["r"]) == 0.5
     for k, name in enumerate("xyz"):
         assert float(r[name]) == float(t[1 + k]), (i, name, r[name], t[1 + k])

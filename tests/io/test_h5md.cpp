@@ -120,10 +120,14 @@ void expect_same_packing(const gx::Packing& a, const gx::Packing& b) {
   EXPECT_TRUE(same(a.container.cylinder.radius, b.container.cylinder.radius));
   EXPECT_TRUE(same(a.container.cylinder.height, b.container.cylinder.height));
   EXPECT_TRUE(same(a.container.cylinder.lid_z, b.container.cylinder.lid_z));
-  EXPECT_EQ(a.container.box.lo, b.container.box.lo);
-  EXPECT_EQ(a.container.box.hi, b.container.box.hi);
+  // The file records every frame's bounds: the box given, else the container and spheres' box.
+  const gx::Box bounds = gx::frame_bounds(a);
+  EXPECT_EQ(bounds.lo, b.container.box.lo);
+  EXPECT_EQ(bounds.hi, b.container.box.hi);
+  EXPECT_TRUE((b.container.box.hi.array() > b.container.box.lo.array()).all()) << "box bounds are never zeros";
   EXPECT_EQ(a.container.box.periodic, b.container.box.periodic);
   EXPECT_EQ(a.length_unit, b.length_unit);
+  EXPECT_EQ(a.units, b.units);
   EXPECT_EQ(a.provenance.tool, b.provenance.tool);
   EXPECT_EQ(a.provenance.version, b.provenance.version);
   EXPECT_EQ(a.provenance.command_line, b.provenance.command_line);

@@ -13,6 +13,7 @@
 namespace {
 
 using gx::test::expect_input_error;
+using gx::test::read_text;
 using gx::test::ScratchDir;
 
 std::string frame(long step, const std::string& bounds_flags, const std::string& columns,
@@ -219,8 +220,15 @@ TEST(LammpsDump, WriteReadRoundTrip) {
     p.int_fields["class"] = {-1, 0, 1, 2, 3};
     t.frames.push_back(p);
   }
+  // By default no ITEM: TIME (LAMMPS' default; MDAnalysis 2.4 cannot read it); asked for, it is there.
+  auto plain = dir.file("plain.dump");
+  gx::write_lammps_dump(plain, t);
+  EXPECT_EQ(read_text(plain).find("ITEM: TIME\n"), std::string::npos);
+  EXPECT_EQ(read_text(plain).rfind("ITEM: TIMESTEP\n", 0), 0u) << "a frame starts with ITEM: TIMESTEP";
+  EXPECT_EQ(gx::read_any(plain).frames[1].time, 0.0);
+  std::filesystem::remove(plain);
   auto path = dir.file("out.lammpstrj");
-  gx::write_lammps_dump(path, t);
+  gx::write_lammps_dump(path, t, gx::DumpWriteOptions{true});
   EXPECT_EQ(dir.entries(), 1u);  // no temporary left
   gx::Trajectory r = gx::read_any(path);
   ASSERT_EQ(r.frames.size(), 2u);

@@ -184,10 +184,13 @@ TEST(RoundTrip, XyzToH5ToDump) {
   gx::Trajectory c = gx::read_any(dump);
   ASSERT_EQ(c.frames.size(), 1u);
   const gx::Packing& p = a.frames[0];
+  // The xyz ids are 0-based line indices; LAMMPS needs ids >= 1, so the dump holds id + 1.
+  ASSERT_EQ(gx::lammps_id_offset(p), 1);
   for (const gx::Packing* q : {&b.frames[0], &c.frames[0]}) {
     ASSERT_EQ(q->size(), p.size());
+    const int64_t offset = q == &c.frames[0] ? 1 : 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
-      EXPECT_EQ(q->id[i], p.id[i]);
+      EXPECT_EQ(q->id[i], p.id[i] + offset);
       EXPECT_EQ(q->radius[i], p.radius[i]);
       for (int k = 0; k < 3; ++k) {
         EXPECT_NEAR(q->position[i][k], p.position[i][k], 1e-15 * std::abs(p.position[i][k]));

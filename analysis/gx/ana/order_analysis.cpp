@@ -325,6 +325,8 @@ void OrderAnalysis::attach_to(Packing& p) const {
   p.observables["F6_top"] = r.F6_top;
   p.observables["F6_interior"] = r.F6_interior;
   if (!r.gt.empty()) {
+    // Granular temperature is a velocity variance: m^2/s^2 for the SI packings of gx::io.
+    for (const char* name : {"gt", "GT_mean", "GT_HC", "GT_MO", "GT_LL"}) p.units[name] = "m2 s-2";
     p.observables["GT_mean"] = r.gt_mean;
     p.observables["GT_HC"] = r.gt_highly_crystallised;
     p.observables["GT_MO"] = r.gt_moderately_ordered;

@@ -686,6 +686,7 @@ Packing beads_to_packing(const std::vector<Bead>& beads, const ContainerFit& con
   }
   p.container = Container::make_cylinder(container.r_inner * vs);
   p.observables["diameter"] = diameter_vox * vs;
+  p.units = {{"diameter", "m"}, {"fit_sigma_vox", "voxel"}, {"x_vox", "voxel"}, {"y_vox", "voxel"}, {"z_vox", "voxel"}};
   return p;
 }
 

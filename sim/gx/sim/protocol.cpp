@@ -144,7 +144,29 @@ Protocol::Protocol(const Config& config, std::string output_path, std::string ch
   w.lid.mass = settings_.lid_mass;
   sys_ = std::make_unique<DemSystem>(settings_.system, w);
   rng_.seed(settings_.seed);
-  writer_ = std::make_unique<TrajectoryWriter>(output_path_, config_.values());
+  writer_ = std::make_unique<TrajectoryWriter>(output_path_, run_parameters(config_, settings_));
+}
+
+std::map<std::string, std::string> run_parameters(const Config& config, const RunSettings& s) {
+  std::map<std::string, std::string> p = config.values();
+  auto put = [&](const char* key, double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    p[std::string("derived.") + key] = buf;
+  };
+  put("dt", s.system.dt);
+  put("rayleigh_time", s.rayleigh_time);
+  put("steps_per_period", static_cast<double>(s.steps_per_period));
+  put("youngs_modulus", s.system.material.youngs_modulus);
+  put("container_radius", s.container_radius);
+  put("container_height", s.container_height);
+  put("particle_radius", s.particle_radius);
+  put("amplitude", s.amplitude);
+  put("frequency", s.frequency);
+  put("lid_mass", s.lid_mass);
+  put("skin", s.system.skin);
+  put("gravity", s.system.gravity);
+  return p;
 }
 
 void Protocol::insert_random() {
@@ -266,7 +288,9 @@ double Protocol::compute_f6() {
 
 void Protocol::write_frame(int stage) {
   Packing f = make_frame(*sys_, stage, static_cast<double>(state_.periods_done), true);
-  f.provenance.tool = "demsim";
+  f.provenance = provenance_;
+  if (f.provenance.tool.empty()) f.provenance.tool = "demsim";
+  f.container.cylinder.height = settings_.container_height;
   if (f.observables.count("F6")) state_.last_f6 = f.observables["F6"];
   last_phi_ = f.observables["packing_fraction"];
   writer_->append(f);

@@ -51,6 +51,9 @@ struct RunSettings {
 // for impossible values and for an overlap estimate above the limit.
 RunSettings derive_settings(const Config& config);
 void print_settings(std::ostream& os, const RunSettings& s);
+// What sim.h5 records under /parameters/run: every configuration key with its effective value, plus
+// "derived.*" (dt, Rayleigh time, steps per period, effective E, container, lid mass ...; SI units).
+std::map<std::string, std::string> run_parameters(const Config& config, const RunSettings& s);
 
 class Protocol {
  public:
@@ -67,6 +70,8 @@ class Protocol {
   // Runs to the end or until interrupted() returns true (then writes a checkpoint and returns false).
   bool run(const std::function<bool()>& interrupted, std::ostream* progress);
   void save_checkpoint();
+  // Tool, version, command line and input of this run: stored in sim.h5 (/parameters/provenance).
+  void set_provenance(Provenance provenance) { provenance_ = std::move(provenance); }
 
  private:
   bool settle_like(double vrms_limit, double max_time, const std::function<bool()>& interrupted, std::ostream* progress,
@@ -78,6 +83,7 @@ class Protocol {
   void progress_line(std::ostream* os, const char* stage, bool force);
 
   Config config_;
+  Provenance provenance_;
   RunSettings settings_;
   std::string output_path_, checkpoint_path_;
   std::unique_ptr<DemSystem> sys_;

@@ -57,6 +57,8 @@ Packing make_frame(const DemSystem& sys, int stage, double periods, bool with_or
   f.observables["periods"] = periods;
   f.observables["stage"] = stage;
   f.observables["max_overlap"] = sys.force_stats().max_overlap;
+  f.units["kinetic_energy"] = "J";
+  f.units["max_overlap"] = "m";
   return f;
 }
 
