@@ -119,23 +119,6 @@ std::string region_name(int32_t bits) {
   return s;
 }
 
-// Cut particles (excluded from statistics) keep their row; their flags are in the .h5 output.
-void write_csv(const std::string& path, const gx::Packing& p, const gx::ana::OrderResult& r,
-               const std::vector<double>* phi) {
-  gx::AtomicOutput out(path);
-  std::FILE* f = std::fopen(out.temp_path().c_str(), "w");
-  if (!f) throw gx::Error("cannot write " + path);
-  std::fprintf(f, "id,Q4,Q6,W4hat,W6hat,S6,f6,class,region,GT,phi_voronoi\n");
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    double gt = r.gt.empty() ? NAN : r.gt[i];
-    double ph = phi ? (*phi)[i] : NAN;
-    std::fprintf(f, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%s,%s,%.17g,%.17g\n",
-                 static_cast<long long>(p.id[i]), r.q4[i], r.q6[i], r.w4[i], r.w6[i], r.s6[i], r.f6[i],
-                 gx::ana::structure_class_name(r.structure_class[i]), region_name(r.region[i]).c_str(), gt, ph);
-  }
-  if (std::fclose(f) != 0) throw gx::Error("cannot write " + path);
-  out.commit();
-}
 
 }  // namespace
 
@@ -146,11 +129,12 @@ int main(int argc, char** argv) {
     std::string input, out_h5, csv, json_path, frame_spec, unit = "m", gt_ensemble = "self";
     double radius = 0, cyl_radius = 0;
     gx::ana::OrderOptions opt;
-    bool no_voronoi = false, quiet = false, timing = false;
-    int threads = 0;
+    bool no_voronoi = false, timing = false;
+    gx::CommonOptions common;
     app.add_option("INPUT", input, "packing file: .h5 (exp/sim), .xyz, LAMMPS/LIGGGHTS dump, .csv")->required();
     app.add_option("-o,--output", out_h5, "write the frames with all per-particle metrics to this .h5");
-    app.add_option("--csv", csv, "per-particle CSV (id,Q4,Q6,W4hat,W6hat,S6,f6,class,region,GT,phi_voronoi)");
+    app.add_option("--csv", csv, "per-particle CSV: id,x,y,z,r[,vx,vy,vz][,flags], then the metrics under their .h5 names "
+                   "(q4 q6 w4 w6 s6 f6 gt phi_voronoi ... class fig6_class region); lengths in --unit");
     app.add_option("--json", json_path, "summary JSON (F6, per-region F6, class fractions, packing fraction, N)");
     app.add_option("--frame", frame_spec, "frame index (negative from the end), 'last' or 'all' "
                    "(default: all for -o, last for --csv/--json)");
@@ -162,11 +146,11 @@ int main(int argc, char** argv) {
     app.add_option("--gt-ensemble", gt_ensemble, "granular-temperature ensemble: self (i + N12, n = 13) or neighbours (N12, n = 12)")
         ->check(CLI::IsMember({"self", "neighbours"}))->capture_default_str();
     app.add_flag("--no-voronoi", no_voronoi, "skip the Voronoi cells");
-    app.add_option("--threads", threads, "OpenMP threads (0: all cores)");
-    app.add_flag("-q,--quiet", quiet, "no progress on stderr");
+    gx::add_common_options(app, common, true, "analyze exp.h5 --json summary.json --csv metrics.csv");
     app.add_flag("--timing", timing, "print wall-clock seconds of reading, metrics and Voronoi on stderr");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
-    if (threads > 0) omp_set_num_threads(threads);
+    if (common.threads > 0) omp_set_num_threads(common.threads);
+    const bool quiet = common.quiet;
     opt.gt_include_self = gt_ensemble == "self";
     if (out_h5.empty() && csv.empty() && json_path.empty()) json_path = "-";  // summary to stdout
 
@@ -219,7 +203,7 @@ int main(int argc, char** argv) {
       nlohmann::json fs = summarise(p, order.result(), vor.get(), pf.result());
       fs["frame"] = fi;
       if (tabulate || frames.size() <= 1000) summary["frames"].push_back(fs);
-      if (tabulate && !csv.empty()) write_csv(csv, p, order.result(), vor ? &vor->packing_fraction() : nullptr);
+      if (tabulate && !csv.empty()) gx::write_centres_csv(csv, p, gx::metres_per_unit(unit));
       if (!out_h5.empty()) out.frames.push_back(p);
       ++done;
       if (!quiet && frames.size() > 1)

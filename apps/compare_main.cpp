@@ -16,8 +16,11 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <iostream>
 
+#include "gx/atomic_file.hpp"
 #include "gx/cli_main.hpp"
 #include "gx/cmp/compare_run.hpp"
 #include "gx/cmp/figures.hpp"
@@ -86,7 +89,10 @@ int main(int argc, char** argv) {
   return gx::run_main("compare", [&]() -> int {
     CLI::App app{"Compare an XCT packing with a DEM trajectory at equal F6 (distances, figures, report)"};
     std::string exp_path, sim_path, out_dir, pick = "first", region = "none", palette = "default", length_unit = "m";
-    int bootstrap = 200, threads = 0, noise_splits = 10;
+    int bootstrap = 200, noise_splits = 10;
+    std::vector<std::string> sim_paths;
+    std::string json;
+    gx::CommonOptions common;
     uint64_t seed = 20240611;
     bool allow_outside = false, no_figures = false, units_d = false;
     double frequency = 0.0, timestep = 0.0;
@@ -94,8 +100,11 @@ int main(int argc, char** argv) {
     std::size_t synth_frames = 200, synth_particles = 5000;
     long synth_exp = -1;
     app.add_option("--exp", exp_path, "experiment: exp.h5 (one frame) or an importable file (dump, xyz, csv)");
-    app.add_option("--sim", sim_path, "simulation: sim.h5 (T frames) or an importable file");
-    app.add_option("-o,--out", out_dir, "output folder (written atomically)");
+    app.add_option("--sim", sim_paths, "simulation: sim.h5 (T frames), an importable file, a quoted dump pattern "
+                   "('dump.vib.*') or the dump files of one run");
+    app.add_option("-o,--output", out_dir, "output folder (written atomically)");
+    gx::add_hidden_alias(app, "--out", out_dir);
+    app.add_option("--json", json, "also write report.json here (- for stdout)");
     app.add_option("--pick", pick, "which crossing of F6_exp: first | nearest | all")->capture_default_str();
     app.add_option("--match-region", region, "also match by region F6: none | cw | bw | core")->capture_default_str();
     app.add_flag("--allow-outside", allow_outside, "F6_exp outside the trajectory's range: compare with the closest frame instead of exiting 4");
@@ -103,19 +112,23 @@ int main(int argc, char** argv) {
     app.add_option("--noise-splits", noise_splits, "random half splits of the experiment for the noise floor")->capture_default_str()->check(CLI::Range(1, 10000));
     app.add_option("--palette", palette, "colours: default (viridis) | paper | cb (Okabe-Ito classes)")->capture_default_str();
     app.add_flag("--no-figures", no_figures, "write figure data and scripts but do not run gnuplot");
-    app.add_option("--threads", threads, "OpenMP threads (0: default)")->check(CLI::Range(0, 1024));
     app.add_option("--seed", seed, "seed of the bootstrap, the noise floor and the subsampling")->capture_default_str();
     app.add_flag("--units-d", units_d, "compare sides whose length units or diameters disagree in units of d");
     app.add_option("--frequency", frequency, "vibration frequency in Hz for the period count (default: from the simulation's parameters)");
     app.add_option("--timestep", timestep, "simulation time step in s: time = step * DT (for dumps, which carry steps only)")->check(CLI::NonNegativeNumber);
-    app.add_option("--length-unit", length_unit, "unit of text inputs without units: m mm um cm 1 d")->capture_default_str();
+    app.add_option("--unit", length_unit, "length unit of text inputs: m mm um cm 1 d")->capture_default_str();
+    gx::add_hidden_alias(app, "--length-unit", length_unit);
+    gx::add_common_options(app, common, true, "compare --exp exp.h5 --sim sim.h5 -o out/");
     app.add_option("--make-synthetic", synth_path, "")->group("");  // hidden: test/benchmark generator
     app.add_option("--frames", synth_frames, "")->group("");
     app.add_option("--particles", synth_particles, "")->group("");
     // With --make-synthetic: one frame, frame K's noise level drawn with independent noise.
     app.add_option("--synthetic-exp", synth_exp, "")->group("");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
-    if (threads > 0) omp_set_num_threads(threads);
+    if (common.threads > 0) omp_set_num_threads(common.threads);
+    if (!sim_paths.empty())
+      sim_path = sim_paths.size() == 1 ? sim_paths.front()
+                                       : sim_paths.front() + " (and " + std::to_string(sim_paths.size() - 1) + " more)";
 
     if (!synth_path.empty()) {
       gx::cmp::SyntheticOptions so;
@@ -135,7 +148,7 @@ int main(int argc, char** argv) {
                 << synth_path << "\n";
       return gx::kExitOk;
     }
-    if (exp_path.empty() || sim_path.empty() || out_dir.empty())
+    if (exp_path.empty() || sim_paths.empty() || out_dir.empty())
       throw gx::UsageError("--exp, --sim and -o are required");
 
     gx::cmp::CompareOptions co;
@@ -159,19 +172,19 @@ int main(int argc, char** argv) {
     gx::cmp::SideOptions so;
     so.length_unit = length_unit;
     elapsed_s();
-    std::cerr << "compare: " << at() << "reading the experiment " << exp_path << "\n";
+    if (!common.quiet) std::cerr << "compare: " << at() << "reading the experiment " << exp_path << "\n";
     gx::cmp::SideLoader exp(so);
     exp.load(exp_path);
-    std::cerr << "compare: " << at() << "reading the simulation " << sim_path << "\n";
+    if (!common.quiet) std::cerr << "compare: " << at() << "reading the simulation " << sim_path << "\n";
     gx::cmp::SideLoader sim(so);
-    sim.load(sim_path);
-    std::cerr << "compare: " << at() << "matching and distances (" << sim.frames().size() << " frames)\n";
+    sim.load(sim_paths);
+    if (!common.quiet) std::cerr << "compare: " << at() << "matching and distances (" << sim.frames().size() << " frames)\n";
     gx::cmp::CompareRun run(co);
     run.compute(exp, sim);
     const gx::cmp::CompareResult& r = run.result();
 
     TempDir tmp{fs::path(out_dir)};
-    std::cerr << "compare: " << at() << "figures\n";
+    if (!common.quiet) std::cerr << "compare: " << at() << "figures\n";
     gx::cmp::FigureWriter fw(fo);
     fw.write(r, exp, sim, tmp.path().string());
     gx::cmp::ReportContext ctx;
@@ -180,10 +193,16 @@ int main(int argc, char** argv) {
     ctx.palette = fo.palette;
     ctx.warnings = r.warnings;
     for (const auto& w : fw.warnings()) ctx.warnings.push_back(w);
-    std::cerr << "compare: " << at() << "reports\n";
+    if (!common.quiet) std::cerr << "compare: " << at() << "reports\n";
     gx::cmp::write_reports(r, fw.figures(), ctx, tmp.path().string());
     tmp.commit();
-    std::cerr << "compare: " << at() << "done\n";
+    if (!json.empty()) {
+      std::ifstream in(fs::path(out_dir) / "report.json", std::ios::binary);
+      std::ostringstream text;
+      text << in.rdbuf();
+      gx::write_text_file(json, text.str());
+    }
+    if (!common.quiet) std::cerr << "compare: " << at() << "done\n";
     for (const auto& w : ctx.warnings) std::cerr << "compare: warning: " << w << "\n";
     std::cout << gx::cmp::summary_text(r) << "report: " << (fs::path(out_dir) / "report.md").string() << "\n";
     return gx::kExitOk;

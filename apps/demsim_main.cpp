@@ -4,6 +4,7 @@
 //   demsim resume CHECKPOINT
 //   demsim export-liggghts [PROTOCOL.toml] [--preset ..] [--set ..] -o DIR
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <csignal>
 #include <cmath>
@@ -44,12 +45,15 @@ struct ConfigOptions {
   std::string protocol, preset, initial, like;
   std::vector<std::string> sets;
   double until_f6 = -1;
+  int threads = -1;  // --threads N: the same as --set threads=N
 };
 
 void add_config_options(CLI::App* app, ConfigOptions& o) {
   app->add_option("protocol", o.protocol, "protocol file (TOML); every key: docs/demsim.md")->check(CLI::ExistingFile);
   app->add_option("--preset", o.preset, "Table 1 geometry: D30, D40, D50, D60");
   app->add_option("--set", o.sets, "override one key: section.key=value (repeatable)");
+  app->add_option("--threads", o.threads, "OpenMP threads of the force loop (the key `threads`; 0: all cores)")
+      ->check(CLI::Range(0, 1024));
 }
 
 gx::sim::Config build_config(const ConfigOptions& o) {
@@ -85,10 +89,26 @@ gx::sim::Config build_config(const ConfigOptions& o) {
     c.set_value("until_f6", s.str(), "");
   }
   for (const auto& s : o.sets) c.set(s);
+  if (o.threads >= 0) c.set_value("threads", std::to_string(o.threads), "--threads");
   return c;
 }
 
-int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::string& ckpt) {
+// --json FILE: the run's outcome for scripts (same meaning as in analyze and compare: a summary).
+void write_run_json(const std::string& path, const gx::sim::Protocol& proto, const std::string& out, bool done) {
+  if (path.empty()) return;
+  nlohmann::json j;
+  j["tool"] = "demsim";
+  j["granxtal_version"] = gx::version();
+  j["output"] = out;
+  j["completed"] = done;
+  j["frames"] = proto.state().frames_written;
+  j["periods_done"] = proto.state().periods_done;
+  j["last_F6"] = proto.state().last_f6;
+  gx::write_text_file(path, j.dump(2) + "\n");
+}
+
+int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::string& ckpt, bool quiet,
+                 const std::string& json) {
   install_signal_handlers();
   // Test hook (tests/cli/demsim_small.sh): raise SIGINT once this many vibration periods are done,
   // so that the interrupt/resume path is exercised deterministically through the real handler.
@@ -101,13 +121,14 @@ int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::st
           std::raise(SIGINT);
         return g_interrupted != 0;
       },
-      &std::cerr);
+      quiet ? nullptr : &std::cerr);
+  write_run_json(json, proto, out, done);
   if (!done) {
     std::cerr << "demsim: interrupted; " << out << " holds " << proto.state().frames_written
               << " frames; continue with: demsim resume " << ckpt << "\n";
     return 130;
   }
-  std::cerr << "demsim: wrote " << out << " (" << proto.state().frames_written << " frames)\n";
+  if (!quiet) std::cerr << "demsim: wrote " << out << " (" << proto.state().frames_written << " frames)\n";
   return 0;
 }
 
@@ -131,7 +152,11 @@ int main(int argc, char** argv) {
     CLI::App app{"demsim: DEM simulation of the vibrated sphere packing protocol (seed paper, Table 1)"};
     app.require_subcommand(1);
     ConfigOptions ro, eo;
-    std::string out, ckpt, resume_path, deck_dir;
+    std::string out, ckpt, resume_path, deck_dir, json;
+    gx::CommonOptions common;
+    gx::add_common_options(app, common, false,
+                           "demsim run --preset D30 --threads 2 -o sim.h5      demsim resume sim.h5.ckpt");
+    app.fallthrough();  // -q, -v may follow the subcommand
     auto* run = app.add_subcommand("run", "insert, settle, vibrate, relax; write sim.h5");
     add_config_options(run, ro);
     run->add_option("--initial", ro.initial, "start from this packing (sim.h5 frame 0, exp.h5, LIGGGHTS dump, xyz)");
@@ -139,8 +164,10 @@ int main(int argc, char** argv) {
     run->add_option("--until-F6", ro.until_f6, "stop vibrating when F6 reaches this value");
     run->add_option("-o,--output", out, "output sim.h5")->required();
     run->add_option("--checkpoint", ckpt, "checkpoint file (default: OUTPUT.ckpt)");
+    run->add_option("--json", json, "summary JSON of the run (frames, periods done, last F6; - for stdout)");
     auto* res = app.add_subcommand("resume", "continue a run from its checkpoint");
     res->add_option("checkpoint", resume_path, "checkpoint file")->required();
+    res->add_option("--json", json, "summary JSON of the run (frames, periods done, last F6; - for stdout)");
     auto* exp = app.add_subcommand("export-liggghts", "write a LIGGGHTS input deck for the same protocol");
     add_config_options(exp, eo);
     exp->add_option("-o,--output", deck_dir, "output folder of the deck")->required();
@@ -151,7 +178,7 @@ int main(int argc, char** argv) {
       if (ckpt.empty()) ckpt = out + ".ckpt";
       gx::sim::Protocol proto(cfg, out, ckpt);
       proto.set_provenance(run_provenance(argc, argv, ro));
-      gx::sim::print_settings(std::cerr, proto.settings());
+      if (!common.quiet) gx::sim::print_settings(std::cerr, proto.settings());
       if (!ro.initial.empty()) {
         gx::Trajectory t = gx::read_any(ro.initial);
         if (t.frames.empty()) throw gx::InputError(ro.initial, "no frames");
@@ -162,18 +189,19 @@ int main(int argc, char** argv) {
       } else {
         proto.insert_random();
       }
-      return run_protocol(proto, out, ckpt);
+      return run_protocol(proto, out, ckpt, common.quiet, json);
     }
     if (*res) {
       const gx::sim::CheckpointHeader h = gx::sim::read_checkpoint_header(resume_path);
       gx::sim::Config cfg;
       cfg.set_all(h.config);
       gx::sim::Protocol proto(cfg, h.output_path, resume_path);
-      gx::sim::print_settings(std::cerr, proto.settings());
+      if (!common.quiet) gx::sim::print_settings(std::cerr, proto.settings());
       proto.resume();
-      std::cerr << "demsim: resuming at t = " << proto.system().time() << " s, step " << proto.system().step_count()
-                << ", " << proto.state().periods_done << " periods done\n";
-      return run_protocol(proto, h.output_path, resume_path);
+      if (!common.quiet)
+        std::cerr << "demsim: resuming at t = " << proto.system().time() << " s, step " << proto.system().step_count()
+                  << ", " << proto.state().periods_done << " periods done\n";
+      return run_protocol(proto, h.output_path, resume_path, common.quiet, json);
     }
     if (*exp) {
       const gx::sim::Config cfg = build_config(eo);

@@ -2,6 +2,8 @@
 // frame (exp.h5, optional CSV, QA images). `xct2centroids merge A.h5 B.h5 ... -o exp.h5` joins the
 // results of `--slab K/N` runs. The pipeline is gx/seg/seg_pipeline.hpp.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <omp.h>
 
 #include <chrono>
 #include <cmath>
@@ -72,25 +74,10 @@ void write_outputs(const Output& o, const std::vector<Bead>& beads, const Contai
   gx::Trajectory t;
   t.frames.push_back(p);
   t.parameters = params;
-  // CSV first (to a temporary), exp.h5 last; both appear only if both succeed.
-  std::unique_ptr<gx::AtomicOutput> csv;
-  if (!o.csv.empty()) {
-    csv = std::make_unique<gx::AtomicOutput>(o.csv);
-    std::FILE* f = std::fopen(csv->temp_path().c_str(), "w");
-    if (!f) throw gx::Error(o.csv + ": cannot create file");
-    const double s = voxel_units ? 1.0 : vs_mm;
-    std::fprintf(f, "id,x,y,z,r,x_vox,y_vox,z_vox,cut,wall,bottom,fit_quality\n");
-    for (std::size_t i = 0; i < beads.size(); ++i) {
-      const Bead& b = beads[i];
-      std::fprintf(f, "%zu,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%d,%d,%d,%.3f\n", i + 1, b.container_pos.x() * s,
-                   b.container_pos.y() * s, b.container_pos.z() * s, b.fit.radius * s, b.fit.centre.x(), b.fit.centre.y(),
-                   b.fit.centre.z(), (b.flags & gx::kFlagCut) ? 1 : 0, (b.flags & gx::kFlagWall) ? 1 : 0,
-                   (b.flags & gx::kFlagBottom) ? 1 : 0, b.fit.quality);
-    }
-    if (std::fclose(f) != 0) throw gx::Error(o.csv + ": write failed");
-  }
+  // CSV first, exp.h5 last: the same columns as every tool's CSV (id,x,y,z,r, flags, the fields
+  // under their exp.h5 names), lengths in mm (voxels with --unit voxel).
+  if (!o.csv.empty()) gx::write_centres_csv(o.csv, p, voxel_units ? 1.0 : 1e-3);
   gx::write_h5md(o.h5, t);
-  if (csv) csv->commit();
 }
 
 void print_summary(const std::string& scan, const std::vector<Bead>& beads, const ContainerFit& cf, double dvox, double vs,
@@ -116,6 +103,34 @@ void print_summary(const std::string& scan, const std::vector<Bead>& beads, cons
   std::printf("  time             %.2f s wall, peak memory %.0f MiB\n", seconds, peak_rss_bytes() / 1048576.0);
 }
 
+// --json FILE: the summary above for scripts (lengths in `unit`).
+void write_summary_json(const std::string& path, const std::string& scan, const std::vector<Bead>& beads,
+                        const ContainerFit& cf, double dvox, double vs, const std::string& unit, double seconds) {
+  if (path.empty()) return;
+  nlohmann::json j;
+  j["tool"] = "xct2centroids";
+  j["granxtal_version"] = gx::version();
+  j["scan"] = scan;
+  j["length_unit"] = unit;
+  int cut = 0, wall = 0, bottom = 0;
+  for (auto& b : beads) {
+    cut += (b.flags & gx::kFlagCut) != 0;
+    wall += (b.flags & gx::kFlagWall) != 0;
+    bottom += (b.flags & gx::kFlagBottom) != 0;
+  }
+  j["beads"] = beads.size();
+  j["cut"] = cut;
+  j["wall"] = wall;
+  j["bottom"] = bottom;
+  j["diameter"] = dvox * vs;
+  j["diameter_vox"] = dvox;
+  j["container"] = {{"wall_found", cf.wall_found}, {"plate_found", cf.plate_found}, {"radius", cf.r_inner * vs},
+                    {"tilt_deg", std::acos(std::min(1.0, std::abs(cf.axis_dir.z()))) * 180 / M_PI},
+                    {"wall_rms_vox", cf.wall_rms}};
+  j["seconds"] = seconds;
+  gx::write_text_file(path, j.dump(2) + "\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -137,7 +152,8 @@ int main(int argc, char** argv) {
     int slab_height = 0;
     app.add_option("scan", scan, "multi-page TIFF, TIFF slice pattern (%d) or folder, NRRD, MHA/MHD");
     app.add_option("-o,--output", out.h5, "exp.h5 to write");
-    app.add_option("--csv", out.csv, "CSV of centres: id,x,y,z,r (container frame) + voxel coordinates and flags");
+    app.add_option("--csv", out.csv, "CSV of centres: id,x,y,z,r (container frame, mm), flags, fit fields and voxel "
+                   "coordinates under their exp.h5 names");
     app.add_option("--qa", out.qa, "folder for QA images");
     app.add_option("--voxel-size", voxel_size, "voxel size (overrides the file)")->check(CLI::PositiveNumber);
     app.add_option("--unit", unit, "unit of --voxel-size/--diameter: mm, um, cm, m, or voxel")
@@ -147,7 +163,11 @@ int main(int argc, char** argv) {
     app.add_flag("--no-container", no_container, "do not look for a container wall/plate");
     app.add_option("--slab", slab, "K/N: process slab K (0-based) of N along z alone (merge with `xct2centroids merge`)");
     app.add_option("--slab-height", slab_height, "process in slabs of this many pages (default: automatic when memory is short)");
-    app.add_flag("-q,--quiet", quiet, "no progress on stderr");
+    std::string json;
+    gx::CommonOptions common;
+    app.add_option("--json", json, "summary JSON (beads, cut/wall/bottom counts, diameter, container; - for stdout)");
+    gx::add_common_options(app, common, true, "xct2centroids scan.tif -o exp.h5 --csv centres.csv --qa qa/");
+    app.fallthrough();
     auto* merge = app.add_subcommand("merge", "merge the exp.h5 files of --slab runs");
     std::vector<std::string> parts;
     std::string merge_out, merge_csv;
@@ -155,6 +175,8 @@ int main(int argc, char** argv) {
     merge->add_option("-o,--output", merge_out, "merged exp.h5")->required();
     merge->add_option("--csv", merge_csv, "CSV of the merged centres");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
+    quiet = common.quiet;
+    if (common.threads > 0) omp_set_num_threads(common.threads);
     std::map<std::string, std::string> params;
     gx::Provenance prov;
     prov.tool = "xct2centroids";
@@ -210,8 +232,10 @@ int main(int argc, char** argv) {
       params["seg.slab"] = "merged from " + std::to_string(parts.size()) + " slabs";
       params["seg.diameter_vox"] = num(dsum / parts.size());
       write_outputs({merge_out, merge_csv, ""}, beads, cf, dsum / parts.size(), vs_mm, voxel_units, params, prov);
-      print_summary(merge_out, beads, cf, dsum / parts.size(), voxel_units ? 1.0 : vs_mm, voxel_units ? "voxel" : "mm",
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), int(beads.size()));
+      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const char* u = voxel_units ? "voxel" : "mm";
+      print_summary(merge_out, beads, cf, dsum / parts.size(), voxel_units ? 1.0 : vs_mm, u, secs, int(beads.size()));
+      write_summary_json(json, merge_out, beads, cf, dsum / parts.size(), voxel_units ? 1.0 : vs_mm, u, secs);
       return 0;
     }
     if (scan.empty()) throw gx::UsageError("give a SCAN (or the merge subcommand)");
@@ -350,8 +374,9 @@ int main(int argc, char** argv) {
         write_qa_images(out.qa, v, beads, cf, voxel_units ? 1.0 : vs_mm, out_unit);
       }
     }
-    print_summary(scan, beads, cf, dvox, voxel_units ? 1.0 : vs_mm, out_unit,
-                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), seeds);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    print_summary(scan, beads, cf, dvox, voxel_units ? 1.0 : vs_mm, out_unit, secs, seeds);
+    write_summary_json(json, scan, beads, cf, dvox, voxel_units ? 1.0 : vs_mm, out_unit, secs);
     return 0;
   });
 }

@@ -4,6 +4,7 @@
 // the disk, not by memory (about 1 GiB of pages whatever the volume). `--generate N` makes a random
 // dense packing in a cylinder instead (gx/seg/synthetic_packing.hpp documents the algorithm).
 #include <CLI/CLI.hpp>
+#include <omp.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -58,7 +59,13 @@ int main(int argc, char** argv) {
     app.add_option("--bits", P.bits, "8 or 16")->check(CLI::IsMember({8, 16}));
     app.add_option("--seed", P.seed, "noise/ring random seed");
     app.add_option("--physical-diameter", P.physical_diameter_mm, "dimensionless packings: mean bead diameter in mm (default 2.3)");
+    std::string truth_csv;
+    app.add_option("--csv", truth_csv, "ground-truth CSV: id,x,y,z,r (mm, container frame), voxel coordinates "
+                   "(default: OUTPUT stem + .truth.csv)");
+    gx::CommonOptions common;
+    gx::add_common_options(app, common, true, "xct-synth sim.h5 --preset moderate -o scan.tif");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
+    if (common.threads > 0) omp_set_num_threads(common.threads);
     if (preset == "clean") { P.blur = 0.6; P.noise = 2.0; P.rings = 0; P.cupping = 0; }
     else if (preset == "moderate") { P.blur = 1.0; P.noise = 8.8; P.rings = 3.0; P.rotation_offset = 5; P.cupping = 0.05; }
     else if (preset == "hard") { P.blur = 1.4; P.noise = 10.0; P.poisson_scale = 1.0; P.rings = 6.0; P.rotation_offset = 9; P.cupping = 0.15; P.fov_mask = true; }
@@ -90,9 +97,9 @@ int main(int argc, char** argv) {
       sp.seed = gen_seed;
       sp.max_iterations = gen_iterations;
       if (gen_container_d > 0) sp.container_radius = 0.5 * gen_container_d * 2 * sp.radius;
-      std::cerr << "xct-synth: generating a random packing of " << generate << " beads\n";
+      if (!common.quiet) std::cerr << "xct-synth: generating a random packing of " << generate << " beads\n";
       pk = gx::seg::make_synthetic_packing(sp);
-      std::cerr << "xct-synth: packing done, largest overlap " << pk.observables["max_overlap_rel"] << " r\n";
+      if (!common.quiet) std::cerr << "xct-synth: packing done, largest overlap " << pk.observables["max_overlap_rel"] << " r\n";
     } else {
       if (input.empty()) throw gx::UsageError("give a packing file or --generate N");
       gx::Trajectory t = gx::read_any(input);
@@ -110,7 +117,7 @@ int main(int argc, char** argv) {
       }
     }
     gx::seg::SynthTruth truth;
-    std::cerr << "xct-synth: rendering\n";
+    if (!common.quiet) std::cerr << "xct-synth: rendering\n";
     // Rendered and written page by page: memory is bounded by a chunk of pages, not by the volume.
     gx::seg::Volume v;  // header only (dimensions, voxel size)
     std::unique_ptr<gx::seg::TiffStackWriter> writer;
@@ -123,16 +130,18 @@ int main(int argc, char** argv) {
         },
         [&](int k, const float* page) {
           writer->write_page(page);
-          if (v.nz >= 200 && k + 1 >= next_report) {
+          if (!common.quiet && v.nz >= 200 && k + 1 >= next_report) {
             std::cerr << "xct-synth: " << k + 1 << "/" << v.nz << " pages\n";
             next_report = k + 1 + v.nz / 10;
           }
         });
     std::filesystem::path op(output);
-    const std::string truth_path = (op.parent_path() / (op.stem().string() + ".truth.csv")).string();
+    const std::string truth_path =
+        truth_csv.empty() ? (op.parent_path() / (op.stem().string() + ".truth.csv")).string() : truth_csv;
     writer->commit();
     gx::seg::write_truth_csv(truth_path, truth, v);
-    std::cerr << "xct-synth: wrote " << output << " (" << v.nx << "x" << v.ny << "x" << v.nz << ", " << P.bits
+    if (!common.quiet)
+      std::cerr << "xct-synth: wrote " << output << " (" << v.nx << "x" << v.ny << "x" << v.nz << ", " << P.bits
               << "-bit, voxel " << truth.voxel_size_mm << " mm, " << truth.id.size() << " beads) and " << truth_path << "\n";
     return 0;
   });

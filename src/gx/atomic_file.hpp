@@ -24,6 +24,10 @@ class AtomicOutput {
   bool committed_ = false;
 };
 
+// Writes `text` to `path` through an AtomicOutput ("-" is standard output). For the small JSON
+// summaries every tool's --json writes.
+void write_text_file(const std::string& path, const std::string& text);
+
 // Registers a temporary file to be removed if the process gets SIGINT/SIGTERM (then re-raises).
 void register_temp_for_signal_cleanup(const std::string& path);
 void unregister_temp_for_signal_cleanup(const std::string& path);

@@ -25,6 +25,13 @@ Trajectory read_any(const std::string& path, const ReadOptions& options = {});
 
 Trajectory read_extxyz(const std::string& path, const ReadOptions& options = {});
 Trajectory read_lammps_dump(const std::string& path_or_pattern, const ReadOptions& options = {});
+// Several dump files, one or more steps each (what the shell makes of `dump.*`), as one trajectory
+// ordered by step; a step held twice is an error. `source` names the input in messages.
+Trajectory read_lammps_dump_files(const std::vector<std::string>& files, const ReadOptions& options,
+                                  const std::string& source);
+// Inputs as users type them: one path (any format, or a quoted dump pattern), or a list of dump
+// files as the shell expands an unquoted pattern (read_lammps_dump_files).
+Trajectory read_any(const std::vector<std::string>& paths, const ReadOptions& options = {});
 Trajectory read_centres_csv(const std::string& path, const ReadOptions& options = {});
 
 // VTP: one PolyData of points with a `radius` array, velocities, flags and every field/int_field.

@@ -340,10 +340,17 @@ std::vector<std::string> expand_pattern(const std::string& pattern) {
 }  // namespace
 
 Trajectory read_lammps_dump(const std::string& path_or_pattern, const ReadOptions& options) {
+  if (is_pattern(path_or_pattern)) return read_lammps_dump_files(expand_pattern(path_or_pattern), options, path_or_pattern);
+  return read_lammps_dump_files({path_or_pattern}, options, path_or_pattern);
+}
+
+Trajectory read_lammps_dump_files(const std::vector<std::string>& files, const ReadOptions& options,
+                                  const std::string& source) {
+  if (files.empty()) throw InputError(source, "no dump file given");
   std::vector<RawFrame> raw;
-  const bool pattern = is_pattern(path_or_pattern);
+  const bool pattern = files.size() > 1;
   if (pattern) {
-    for (const auto& f : expand_pattern(path_or_pattern)) read_dump_file(f, options, raw);
+    for (const auto& f : files) read_dump_file(f, options, raw);
     // One file per step: order by step, and refuse a step held twice (a stray copy matched the glob).
     std::stable_sort(raw.begin(), raw.end(),
                      [](const RawFrame& a, const RawFrame& b) { return a.packing.step < b.packing.step; });
@@ -351,8 +358,9 @@ Trajectory read_lammps_dump(const std::string& path_or_pattern, const ReadOption
       if (raw[k].packing.step == raw[k - 1].packing.step)
         throw InputError(raw[k].file, "step " + std::to_string(raw[k].packing.step) + " is also in " + raw[k - 1].file);
   } else {
-    read_dump_file(path_or_pattern, options, raw);
+    read_dump_file(files.front(), options, raw);
   }
+  if (raw.empty()) throw InputError(source, "holds no frame");
 
   // N and ids equal in every frame, naming the file at fault.
   const Packing& first = raw.front().packing;
@@ -402,7 +410,7 @@ Trajectory read_lammps_dump(const std::string& path_or_pattern, const ReadOption
     }
     traj.frames.push_back(std::move(p));
   }
-  detail::finish_trajectory(traj, options, path_or_pattern, /*validate=*/false);
+  detail::finish_trajectory(traj, options, source, /*validate=*/false);
   return traj;
 }
 

@@ -78,4 +78,14 @@ Trajectory read_any(const std::string& path, const ReadOptions& options) {
   throw InputError(path, "unknown format: expected .h5, .xyz, .dump/.lammpstrj/.liggghts or .csv (or such content)");
 }
 
+Trajectory read_any(const std::vector<std::string>& paths, const ReadOptions& options) {
+  if (paths.empty()) throw UsageError("no input file given");
+  if (paths.size() == 1) return read_any(paths.front(), options);
+  for (const auto& p : paths)
+    if (from_extension(p) != Format::dump && from_content(p) != Format::dump)
+      throw InputError(p, "several inputs must all be LAMMPS/LIGGGHTS dumps (one trajectory, one file per step); "
+                          "other formats take one file");
+  return read_lammps_dump_files(paths, options, paths.front() + " (and " + std::to_string(paths.size() - 1) + " more)");
+}
+
 }  // namespace gx

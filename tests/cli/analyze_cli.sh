@@ -8,7 +8,8 @@ fx=$data/orientorder
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 "$bin/analyze" "$fx/hcp_noise01_open.xyz" --csv pp.csv --json s.json -o out.h5 -q
-[ "$(head -1 pp.csv)" = "id,Q4,Q6,W4hat,W6hat,S6,f6,class,region,GT,phi_voronoi" ] || fail "CSV header: $(head -1 pp.csv)"
+# The CSV has every tool's leading columns and the .h5 names of the metrics.
+[ "$(head -1 pp.csv)" = "id,x,y,z,r,vx,vy,vz,f6,gt,phi_voronoi,q4,q6,s6,w4,w6,class,fig6_class,region" ] || fail "CSV header: $(head -1 pp.csv)"
 [ "$(wc -l < pp.csv)" -eq 2017 ] || fail "CSV rows"
 /usr/bin/python3 - "$fx" <<'PY'
 import csv, json, sys, h5py, numpy as np
@@ -25,8 +26,12 @@ with h5py.File("out.h5", "r") as f:
     assert abs(F6 - s["F6"]) < 1e-15
 r = np.genfromtxt(f"{fx}/hcp_noise01_open.ref.csv", delimiter=",", names=True, dtype=None, encoding=None)
 ours = np.genfromtxt("pp.csv", delimiter=",", names=True, dtype=None, encoding=None)
-assert np.abs(ours["Q6"] - r["Q6"]).max() < 1e-12
-assert np.abs(ours["GT"] - r["GT_self_nb13"]).max() < 1e-12
+assert np.abs(ours["q6"] - r["Q6"]).max() < 1e-12
+assert np.abs(ours["gt"] - r["GT_self_nb13"]).max() < 1e-12
+with h5py.File("out.h5", "r") as f:  # the CSV's columns are the .h5's fields, value for value
+    for name in ("q4", "q6", "w4", "w6", "s6", "f6", "gt", "phi_voronoi", "class", "region"):
+        h = f[f"particles/all/{name}/value"][0]
+        assert np.array_equal(h, ours[name]) or np.allclose(h, ours[name], rtol=0, atol=0, equal_nan=True), name
 print("analyze: F6", s["F6"], "matches summary.csv")
 PY
 

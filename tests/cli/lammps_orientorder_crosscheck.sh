@@ -21,7 +21,7 @@ ref = ref[np.argsort(ref[:, 0])]
 gx = np.genfromtxt("gx.csv", delimiter=",", names=True, dtype=None, encoding=None)
 assert len(gx) == N == len(ref), (len(gx), len(ref))
 assert np.array_equal(gx["id"], ref[:, 0].astype(int))
-ours = np.column_stack([gx["Q4"], gx["Q6"], gx["W4hat"], gx["W6hat"]])
+ours = np.column_stack([gx["q4"], gx["q6"], gx["w4"], gx["w6"]])
 diff = np.abs(ours - ref[:, 1:5]).max(axis=0)
 print("max |granxtal - LAMMPS| Q4 Q6 W4hat W6hat:", " ".join(f"{d:.2e}" for d in diff))
 sys.exit(0 if diff.max() < 1e-10 else 1)

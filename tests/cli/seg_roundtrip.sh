@@ -8,7 +8,7 @@ rm -rf "$S"; mkdir -p "$S"
 dims=$(grep -o '([0-9]*x[0-9]*x[0-9]*' "$S/synth.log" | tr -d '(' | tr 'x' ' ')
 "$BIN/xct2centroids" "$S/scan.tif" -o "$S/exp.h5" --csv "$S/centres.csv" --qa "$S/qa" > "$S/summary.txt" 2> "$S/progress.log"
 test -s "$S/exp.h5"; test -s "$S/centres.csv"; test -s "$S/qa/diameter_histogram.png"; ls "$S"/qa/xy_z*.png > /dev/null
-head -1 "$S/centres.csv" | grep -q '^id,x,y,z,r,x_vox,y_vox,z_vox'
+head -1 "$S/centres.csv" | grep -q '^id,x,y,z,r,flags,fit_quality,fit_rms,fit_sigma_vox,x_vox,y_vox,z_vox$'
 grep -q "beads found" "$S/summary.txt"
 # Thresholds: the issue's moderate targets (recall/precision >= 0.99 on 200 beads, RMS <= 0.1 voxel).
 /usr/bin/python3 "$(dirname "$0")/../../bench/seg_match.py" "$S/scan.truth.csv" "$S/centres.csv" $dims --json > "$S/match.json"

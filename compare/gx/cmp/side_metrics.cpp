@@ -1,5 +1,6 @@
 #include "gx/cmp/side_metrics.hpp"
 
+#include <filesystem>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -110,13 +111,19 @@ SideFrame side_frame_from_packing(const Packing& p, std::size_t frame_index, con
   return out;
 }
 
-void SideLoader::load(const std::string& path) {
+void SideLoader::load(const std::string& path) { load(std::vector<std::string>{path}); }
+
+void SideLoader::load(const std::vector<std::string>& paths) {
   ReadOptions ro;
   ro.length_unit = options_.length_unit;
   ro.default_radius = options_.default_radius;
-  Trajectory t = read_any(path, ro);
-  load(std::move(t), path);
-  info_.sha256 = sha256_file(path);
+  Trajectory t = read_any(paths, ro);
+  const std::string label =
+      paths.size() == 1 ? paths.front() : paths.front() + " (and " + std::to_string(paths.size() - 1) + " more)";
+  load(std::move(t), label);
+  // The checksum of the file read; a pattern or a list of dump files has none of its own.
+  std::error_code ec;
+  if (paths.size() == 1 && std::filesystem::is_regular_file(paths.front(), ec)) info_.sha256 = sha256_file(paths.front());
 }
 
 void SideLoader::load(Trajectory traj, const std::string& path) {

@@ -58,6 +58,8 @@ class SideLoader {
   // an empty trajectory, a frame without particles, NaN/Inf in positions or stored metrics, and a
   // frame that has neither positions nor stored metrics.
   void load(const std::string& path);
+  // Several dump files of one run (the shell's expansion of dump.*), as one trajectory.
+  void load(const std::vector<std::string>& paths);
   // Same for an in-memory trajectory (tests, the matched-frame re-use); `path` names it in errors.
   void load(Trajectory trajectory, const std::string& path);
 
