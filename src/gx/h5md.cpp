@@ -465,7 +465,8 @@ struct PerParticle {
 
 class Reader {
  public:
-  explicit Reader(const std::string& path) : path_(path) {
+  // default_radius (m, > 0): the radius of every particle when the file has no radius dataset.
+  explicit Reader(const std::string& path, double default_radius = 0.0) : path_(path), default_radius_(default_radius) {
     quiet_hdf5();
     struct stat st;
     if (::stat(path.c_str(), &st) != 0) bad(std::string("cannot open: ") + std::strerror(errno));
@@ -528,7 +529,8 @@ class Reader {
       auto step = rows<int64_t>(pos_path_ + "/step", H5T_NATIVE_INT64, t0, t1);
       std::vector<double> time(nf, 0.0);
       if (has_time_) time = rows<double>(pos_path_ + "/time", H5T_NATIVE_DOUBLE, t0, t1);
-      auto radius = per_particle<double>(radius_, H5T_NATIVE_DOUBLE, t0, t1);
+      auto radius = radius_.path.empty() ? std::vector<double>(n_, default_radius_)
+                                         : per_particle<double>(radius_, H5T_NATIVE_DOUBLE, t0, t1);
       std::vector<int64_t> id;
       if (!id_.path.empty()) id = per_particle<int64_t>(id_, H5T_NATIVE_INT64, t0, t1);
       std::vector<uint32_t> flags;
@@ -564,7 +566,7 @@ class Reader {
         }
         p.radius.assign(radius.begin() + (radius_.time_dependent ? k * n : 0),
                         radius.begin() + (radius_.time_dependent ? k * n : 0) + n);
-        if (radius_factor_ != 1.0)
+        if (radius_factor_ != 1.0 && !radius_.path.empty())
           for (double& r : p.radius) r *= radius_factor_;
         if (id.empty()) {
           p.id.resize(n);
@@ -795,8 +797,10 @@ class Reader {
       if (!u.empty() && !velocity_factor(u, &vel_factor_))
         bad(velocity_ + "/value: unsupported velocity unit '" + u + "'");
     }
-    radius_ = per_particle_member("radius", true, true);
-    {
+    radius_ = per_particle_member("radius", false, true);
+    if (radius_.path.empty() && !(default_radius_ > 0))
+      bad("missing dataset " + group_ + "/radius (a file without radii needs a radius given, e.g. --radius R)");
+    if (!radius_.path.empty()) {
       std::string u = unit_of(radius_.path);
       if (!u.empty() && !length_factor(u, &radius_factor_)) bad(radius_.path + ": unsupported length unit '" + u + "'");
       if (u.empty()) radius_factor_ = pos_factor_;
@@ -978,6 +982,7 @@ class Reader {
   bool has_time_ = false;
   double pos_factor_ = 1.0, vel_factor_ = 1.0, radius_factor_ = 1.0, time_factor_ = 1.0, edges_factor_ = 1.0;
   PerParticle radius_, id_, flags_;
+  double default_radius_ = 0.0;
   std::vector<std::string> field_names_, int_field_names_, observable_names_;
   bool has_lid_ = false, has_box_lo_ = false, has_box_hi_ = false;
   double lid_factor_ = 1.0, box_lo_factor_ = 1.0, box_hi_factor_ = 1.0;  // metres per stored unit
@@ -996,8 +1001,8 @@ class Reader {
 
 // ---- reading API ------------------------------------------------------------------------------
 
-Trajectory read_h5md(const std::string& path) {
-  Reader r(path);
+Trajectory read_h5md(const std::string& path, double default_radius) {
+  Reader r(path, default_radius);
   if (r.frames() == 0) r.bad("holds no complete frame");
   Trajectory t;
   t.frames = r.read(0, r.frames());

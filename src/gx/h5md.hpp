@@ -19,7 +19,8 @@ void write_h5md(const std::string& path, const Trajectory& trajectory, H5mdProfi
 // Reads every frame of an H5MD file written by us or compatible (read_h5md_frame reads one).
 // Throws InputError for non-HDF5/truncated files, missing datasets, wrong shapes, N changing
 // between frames, NaN/Inf, non-positive radii.
-Trajectory read_h5md(const std::string& path);
+// default_radius (m, > 0): every particle's radius when the file has none (MDAnalysis writes none).
+Trajectory read_h5md(const std::string& path, double default_radius = 0.0);
 // Number of frames without reading them.
 std::size_t count_h5md_frames(const std::string& path);
 Packing read_h5md_frame(const std::string& path, std::size_t frame_index);

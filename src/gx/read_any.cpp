@@ -59,7 +59,7 @@ Trajectory read_any(const std::string& path, const ReadOptions& options) {
   }
   switch (f) {
     case Format::h5md: {
-      Trajectory t = read_h5md(path);
+      Trajectory t = read_h5md(path, options.default_radius > 0 ? detail::default_radius_m(options) : 0.0);
       // The same invariants as for every text input (coincident particles included).
       validate_trajectory(t, path);
       if (options.cylinder_radius > 0) {

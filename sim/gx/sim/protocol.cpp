@@ -1,4 +1,5 @@
 #include "gx/sim/protocol.hpp"
+#include "gx/text_scan.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -149,11 +150,7 @@ Protocol::Protocol(const Config& config, std::string output_path, std::string ch
 
 std::map<std::string, std::string> run_parameters(const Config& config, const RunSettings& s) {
   std::map<std::string, std::string> p = config.values();
-  auto put = [&](const char* key, double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    p[std::string("derived.") + key] = buf;
-  };
+  auto put = [&](const char* key, double v) { p[std::string("derived.") + key] = text::format_double(v); };
   put("dt", s.system.dt);
   put("rayleigh_time", s.rayleigh_time);
   put("steps_per_period", static_cast<double>(s.steps_per_period));
