@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
     app.add_option("--gt-ensemble", gt_ensemble, "granular-temperature ensemble: self (i + N12, n = 13) or neighbours (N12, n = 12)")
         ->check(CLI::IsMember({"self", "neighbours"}))->capture_default_str();
     app.add_flag("--no-voronoi", no_voronoi, "skip the Voronoi cells");
-    gx::add_common_options(app, common, true, "analyze exp.h5 --json summary.json --csv metrics.csv");
+    gx::add_common_options(app, "analyze", common, true, "analyze exp.h5 --json summary.json --csv metrics.csv");
     app.add_flag("--timing", timing, "print wall-clock seconds of reading, metrics and Voronoi on stderr");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     if (common.threads > 0) omp_set_num_threads(common.threads);

@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
     app.add_option("--timestep", timestep, "simulation time step in s: time = step * DT (for dumps, which carry steps only)")->check(CLI::NonNegativeNumber);
     app.add_option("--unit", length_unit, "length unit of text inputs: m mm um cm 1 d")->capture_default_str();
     gx::add_hidden_alias(app, "--length-unit", length_unit);
-    gx::add_common_options(app, common, true, "compare --exp exp.h5 --sim sim.h5 -o out/");
+    gx::add_common_options(app, "compare", common, true, "compare --exp exp.h5 --sim sim.h5 -o out/");
     app.add_option("--make-synthetic", synth_path, "")->group("");  // hidden: test/benchmark generator
     app.add_option("--frames", synth_frames, "")->group("");
     app.add_option("--particles", synth_particles, "")->group("");

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"granxtal", "mdanalysis"}));
     app.add_flag("--dump-time", dump_time, "dump output: write ITEM: TIME as LAMMPS `dump_modify time yes` does "
                  "(MDAnalysis 2.4 cannot read it)");
-    gx::add_common_options(app, common, false, "gx-convert sim.h5 -o sim.pvd      gx-convert dump.vib.* -o sim.h5");
+    gx::add_common_options(app, "gx-convert", common, false, "gx-convert sim.h5 -o sim.pvd      gx-convert dump.vib.* -o sim.h5");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help / --version; parse errors: exit 2
 
     gx::metres_per_unit(unit);  // UsageError for an unknown unit before reading anything

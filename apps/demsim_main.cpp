@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
     ConfigOptions ro, eo;
     std::string out, ckpt, resume_path, deck_dir, json;
     gx::CommonOptions common;
-    gx::add_common_options(app, common, false,
+    gx::add_common_options(app, "demsim", common, false,
                            "demsim run --preset D30 --threads 2 -o sim.h5      demsim resume sim.h5.ckpt");
     app.fallthrough();  // -q, -v may follow the subcommand
     auto* run = app.add_subcommand("run", "insert, settle, vibrate, relax; write sim.h5");

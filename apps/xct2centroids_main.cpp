@@ -166,7 +166,7 @@ int main(int argc, char** argv) {
     std::string json;
     gx::CommonOptions common;
     app.add_option("--json", json, "summary JSON (beads, cut/wall/bottom counts, diameter, container; - for stdout)");
-    gx::add_common_options(app, common, true, "xct2centroids scan.tif -o exp.h5 --csv centres.csv --qa qa/");
+    gx::add_common_options(app, "xct2centroids", common, true, "xct2centroids scan.tif -o exp.h5 --csv centres.csv --qa qa/");
     app.fallthrough();
     auto* merge = app.add_subcommand("merge", "merge the exp.h5 files of --slab runs");
     std::vector<std::string> parts;

@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
     app.add_option("--csv", truth_csv, "ground-truth CSV: id,x,y,z,r (mm, container frame), voxel coordinates "
                    "(default: OUTPUT stem + .truth.csv)");
     gx::CommonOptions common;
-    gx::add_common_options(app, common, true, "xct-synth sim.h5 --preset moderate -o scan.tif");
+    gx::add_common_options(app, "xct-synth", common, true, "xct-synth sim.h5 --preset moderate -o scan.tif");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     if (common.threads > 0) omp_set_num_threads(common.threads);
     if (preset == "clean") { P.blur = 0.6; P.noise = 2.0; P.rings = 0; P.cupping = 0; }

@@ -75,8 +75,9 @@ struct CommonOptions {
   int threads = 0;
 };
 
-inline void add_common_options(CLI::App& app, CommonOptions& o, bool with_threads, const std::string& example) {
-  app.set_version_flag("--version", std::string(app.get_name()) + " (granxtal) " + gx::version());
+inline void add_common_options(CLI::App& app, const char* tool, CommonOptions& o, bool with_threads,
+                               const std::string& example) {
+  app.set_version_flag("--version", std::string(tool) + " (granxtal) " + gx::version());
   app.add_flag("-q,--quiet", o.quiet, "no progress or summary on stderr (errors still go there)");
   app.add_flag("-v,--verbose", o.verbose, "more detail on stderr (repeat for more)");
   if (with_threads)

@@ -313,4 +313,11 @@ void CompareRun::compute(const SideLoader& exp, const SideLoader& sim) {
   result_ = std::move(r);
 }
 
+std::string CompareResult::time_text(double t) const {
+  char buf[64];
+  if (time_axis == "step") std::snprintf(buf, sizeof buf, "step %.0f", t);
+  else std::snprintf(buf, sizeof buf, "t = %.6g s", t);
+  return buf;
+}
+
 }  // namespace gx::cmp

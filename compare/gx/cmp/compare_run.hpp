@@ -103,6 +103,10 @@ struct CompareResult {
   RegionMatch region_match;           // region == none: not requested
   double frequency = 0;               // Hz used for periods (0: unknown)
   std::string time_axis = "time";     // "time", "step * timestep" or "step" (see CompareOptions::timestep)
+  // A value on the time axis as text: "t = 0.1234 s", or "step 43292" when the frames carry steps
+  // only (a dump without ITEM: TIME): steps are never printed as seconds.
+  std::string time_text(double t) const;
+  const char* time_unit() const { return time_axis == "step" ? "step" : "s"; }
   std::vector<MatchedState> matched;  // one per picked crossing (or the closest frame)
   NoiseFloor nf_w1_s6, nf_ks_s6, nf_js_q6w4, nf_energy_q6w4;
   CompareOptions options;

@@ -309,7 +309,7 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
     const SideFrame& S = sim.frames()[m.frame];
     const std::string sfx = matched_suffix(mi, r.matched.size());
     char lab[160];
-    std::snprintf(lab, sizeof lab, "simulation frame %zu (t = %.4g s, F_6 = %.4f)", m.frame, m.time, m.F6);
+    std::snprintf(lab, sizeof lab, "simulation frame %zu (%s, F_6 = %.4f)", m.frame, r.time_text(m.time).c_str(), m.F6);
     const std::string sim_label = lab;
     std::snprintf(lab, sizeof lab, "experiment (F_6 = %.4f)", r.f6_exp.F6);
     const std::string exp_label = lab;

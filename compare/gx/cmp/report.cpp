@@ -179,16 +179,16 @@ std::string match_sentence(const CompareResult& r, const MatchedState& m) {
   if (m.outside) {
     std::snprintf(buf, sizeof buf,
                   "**No matched state:** F6_exp = %.4f lies outside the trajectory's range [%.4f, %.4f]. The closest "
-                  "frame, %zu (t = %.4g s, F6 = %.4f), is compared instead.",
-                  r.f6_exp.F6, r.match.f6_min, r.match.f6_max, m.frame, m.time, m.F6);
+                  "frame, %zu (%s, F6 = %.4f), is compared instead.",
+                  r.f6_exp.F6, r.match.f6_min, r.match.f6_max, m.frame, r.time_text(m.time).c_str(), m.F6);
   } else {
     std::snprintf(buf, sizeof buf,
-                  "F6_sim(t) = F6_exp = %.4f at t = %.6g s%s (between frames %zu and %zu, fraction %.3f, %s). Nearest "
-                  "stored frame: %zu (t = %.6g s, F6 = %.4f, %+.4f from F6_exp).",
-                  r.f6_exp.F6, m.crossing.time,
+                  "F6_sim(t) = F6_exp = %.4f at %s%s (between frames %zu and %zu, fraction %.3f, %s). Nearest "
+                  "stored frame: %zu (%s, F6 = %.4f, %+.4f from F6_exp).",
+                  r.f6_exp.F6, r.time_text(m.crossing.time).c_str(),
                   std::isfinite(m.crossing.periods) ? (" = " + f("%.1f", m.crossing.periods) + " vibration periods").c_str() : "",
                   m.crossing.frame_before, m.crossing.frame_after, m.crossing.fraction,
-                  m.crossing.rising ? "rising" : "falling", m.frame, m.time, m.F6, m.crossing.f6_offset);
+                  m.crossing.rising ? "rising" : "falling", m.frame, r.time_text(m.time).c_str(), m.F6, m.crossing.f6_offset);
   }
   o << buf;
   return o.str();
@@ -347,7 +347,7 @@ std::string report_markdown(const CompareResult& r, const std::vector<FigureReco
   if (r.frequency > 0) o << " Vibration frequency " << f("%.6g", r.frequency) << " Hz.";
   o << "\n\n";
   if (!r.match.crossings.empty()) {
-    Table ct{{"#", "time (s)", "periods", "frames", "nearest frame", "F6 there", "offset", "picked"}, {}};
+    Table ct{{"#", std::string("time (") + r.time_unit() + ")", "periods", "frames", "nearest frame", "F6 there", "offset", "picked"}, {}};
     for (std::size_t i = 0; i < r.match.crossings.size(); ++i) {
       const Crossing& c = r.match.crossings[i];
       const bool p = std::find(r.match.picked.begin(), r.match.picked.end(), i) != r.match.picked.end();
@@ -364,8 +364,8 @@ std::string report_markdown(const CompareResult& r, const std::vector<FigureReco
     if (rm.match.outside)
       o << "outside the trajectory's range (closest frame " << rm.match.closest_frame << ").\n\n";
     else {
-      o << rm.match.crossings.size() << " crossing(s); first at t = " << f("%.6g", rm.match.crossings.front().time)
-        << " s (nearest frame " << rm.match.crossings.front().nearest_frame << ").\n\n";
+      o << rm.match.crossings.size() << " crossing(s); first at " << r.time_text(rm.match.crossings.front().time)
+        << " (nearest frame " << rm.match.crossings.front().nearest_frame << ").\n\n";
     }
   }
   for (std::size_t mi = 0; mi < r.matched.size(); ++mi) {
@@ -466,13 +466,13 @@ std::string summary_text(const CompareResult& r) {
   o << "crossings   " << r.match.crossings.size() << " (pick " << pick_name(r.options.match.pick) << ")\n";
   for (const auto& m : r.matched) {
     if (m.outside)
-      std::snprintf(buf, sizeof buf, "NO MATCH    F6_exp outside the trajectory's range; closest frame %zu (t = %.6g s, F6_sim = %.4f)\n",
-                    m.frame, m.time, m.F6);
+      std::snprintf(buf, sizeof buf, "NO MATCH    F6_exp outside the trajectory's range; closest frame %zu (%s, F6_sim = %.4f)\n",
+                    m.frame, r.time_text(m.time).c_str(), m.F6);
     else
-      std::snprintf(buf, sizeof buf, "matched     t = %.6g s%s, frame %zu (t = %.6g s), F6_sim = %.4f (%+.4f)\n",
-                    m.crossing.time,
+      std::snprintf(buf, sizeof buf, "matched     %s%s, frame %zu (%s), F6_sim = %.4f (%+.4f)\n",
+                    r.time_text(m.crossing.time).c_str(),
                     std::isfinite(m.crossing.periods) ? (" (" + f("%.1f", m.crossing.periods) + " periods)").c_str() : "",
-                    m.frame, m.time, m.F6, m.crossing.f6_offset);
+                    m.frame, r.time_text(m.time).c_str(), m.F6, m.crossing.f6_offset);
     o << buf;
     auto line = [&](const char* name, const Interval& iv, const NoiseFloor& nf) {
       std::snprintf(buf, sizeof buf, "  %-16s %10.4g  [%.4g, %.4g]   noise floor %.4g\n", name, iv.value, iv.lo, iv.hi, nf.mean);
