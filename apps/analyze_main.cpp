@@ -18,6 +18,7 @@
 #include "gx/cli_main.hpp"
 #include "gx/errors.hpp"
 #include "gx/formats.hpp"
+#include "gx/output_policy.hpp"
 #include "gx/h5md.hpp"
 #include "gx/version.hpp"
 #include "gx/ana/order_analysis.hpp"
@@ -149,6 +150,7 @@ int main(int argc, char** argv) {
     gx::add_common_options(app, "analyze", common, true, "analyze exp.h5 --json summary.json --csv metrics.csv");
     app.add_flag("--timing", timing, "print wall-clock seconds of reading, metrics and Voronoi on stderr");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
+    gx::check_outputs({{input}, {out_h5, csv, json_path}, {}});
     if (common.threads > 0) omp_set_num_threads(common.threads);
     const bool quiet = common.quiet;
     opt.gt_include_self = gt_ensemble == "self";

@@ -29,6 +29,7 @@
 #include "gx/cmp/synthetic.hpp"
 #include "gx/errors.hpp"
 #include "gx/formats.hpp"
+#include "gx/output_policy.hpp"
 #include "gx/h5md.hpp"
 
 namespace fs = std::filesystem;
@@ -150,6 +151,11 @@ int main(int argc, char** argv) {
     }
     if (exp_path.empty() || sim_paths.empty() || out_dir.empty())
       throw gx::UsageError("--exp, --sim and -o are required");
+    {
+      gx::OutputCheck oc{sim_paths, {json}, {out_dir}};
+      oc.inputs.push_back(exp_path);
+      gx::check_outputs(oc);
+    }
 
     gx::cmp::CompareOptions co;
     co.match.pick = gx::cmp::parse_pick(pick);

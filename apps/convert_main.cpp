@@ -14,6 +14,7 @@
 #include "gx/cli_main.hpp"
 #include "gx/errors.hpp"
 #include "gx/formats.hpp"
+#include "gx/output_policy.hpp"
 #include "gx/h5md.hpp"
 #include "gx/version.hpp"
 
@@ -63,11 +64,7 @@ int main(int argc, char** argv) {
     if (!(ext == ".h5" || ext == ".hdf5" || ext == ".h5md" || ext == ".pvd" || ext == ".dump" || ext == ".lammpstrj" ||
           single))
       throw gx::UsageError("unknown output format '" + output + "' (use .h5, .vtp, .pvd, .dump, .lammpstrj or .csv)");
-    for (const auto& input : inputs) {
-      std::error_code ec;
-      if (std::filesystem::exists(input, ec) && std::filesystem::equivalent(input, output, ec))
-        throw gx::UsageError("the output " + output + " is the input");
-    }
+    gx::check_outputs({inputs, {output}, {}});
     const std::string input = inputs.size() == 1 ? inputs.front() : inputs.front() + " (and " +
                                                                         std::to_string(inputs.size() - 1) + " more)";
     long long frame_index = 0;

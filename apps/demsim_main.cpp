@@ -16,6 +16,7 @@
 #include "gx/version.hpp"
 #include "gx/errors.hpp"
 #include "gx/formats.hpp"
+#include "gx/output_policy.hpp"
 #include "gx/h5md.hpp"
 #include "gx/sim/checkpoint.hpp"
 #include "gx/sim/config.hpp"
@@ -176,6 +177,7 @@ int main(int argc, char** argv) {
     if (*run) {
       const gx::sim::Config cfg = build_config(ro);
       if (ckpt.empty()) ckpt = out + ".ckpt";
+      gx::check_outputs({{ro.protocol, ro.initial, ro.like}, {out, ckpt}, {}});
       gx::sim::Protocol proto(cfg, out, ckpt);
       proto.set_provenance(run_provenance(argc, argv, ro));
       if (!common.quiet) gx::sim::print_settings(std::cerr, proto.settings());
@@ -204,6 +206,7 @@ int main(int argc, char** argv) {
       return run_protocol(proto, h.output_path, resume_path, common.quiet, json);
     }
     if (*exp) {
+      gx::check_outputs({{eo.protocol}, {}, {deck_dir}});
       const gx::sim::Config cfg = build_config(eo);
       const gx::sim::RunSettings s = gx::sim::derive_settings(cfg);
       gx::sim::write_liggghts_deck(deck_dir, cfg, s);

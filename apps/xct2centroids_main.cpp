@@ -20,6 +20,7 @@
 #include "gx/cli_main.hpp"
 #include "gx/errors.hpp"
 #include "gx/formats.hpp"
+#include "gx/output_policy.hpp"
 #include "gx/h5md.hpp"
 #include "gx/seg/qa_images.hpp"
 #include "gx/seg/seg_pipeline.hpp"
@@ -185,6 +186,7 @@ int main(int argc, char** argv) {
     prov.created = gx::utc_now_iso8601();
 
     if (merge->parsed()) {
+      gx::check_outputs({parts, {merge_out, merge_csv, json}, {}});
       std::vector<std::vector<Bead>> slabs;
       std::vector<ContainerFit> fits;
       std::vector<SlabRange> ranges;
@@ -239,6 +241,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (scan.empty()) throw gx::UsageError("give a SCAN (or the merge subcommand)");
+    gx::check_outputs({{scan}, {out.h5, out.csv, json}, {}});
     if (out.h5.empty()) throw gx::UsageError("-o exp.h5 is required");
     VolumeInfo info = read_volume_info(scan);
     // Voxel size: option > file > error (never guessed).

@@ -14,6 +14,7 @@
 #include "gx/cli_main.hpp"
 #include "gx/errors.hpp"
 #include "gx/formats.hpp"
+#include "gx/output_policy.hpp"
 #include "gx/seg/synth_render.hpp"
 #include "gx/seg/synthetic_packing.hpp"
 #include "gx/seg/volume_io.hpp"
@@ -66,6 +67,10 @@ int main(int argc, char** argv) {
     gx::add_common_options(app, "xct-synth", common, true, "xct-synth sim.h5 --preset moderate -o scan.tif");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     if (common.threads > 0) omp_set_num_threads(common.threads);
+    const std::filesystem::path op(output);
+    const std::string truth_path =
+        truth_csv.empty() ? (op.parent_path() / (op.stem().string() + ".truth.csv")).string() : truth_csv;
+    gx::check_outputs({{input}, {output, truth_path}, {}});
     if (preset == "clean") { P.blur = 0.6; P.noise = 2.0; P.rings = 0; P.cupping = 0; }
     else if (preset == "moderate") { P.blur = 1.0; P.noise = 8.8; P.rings = 3.0; P.rotation_offset = 5; P.cupping = 0.05; }
     else if (preset == "hard") { P.blur = 1.4; P.noise = 10.0; P.poisson_scale = 1.0; P.rings = 6.0; P.rotation_offset = 9; P.cupping = 0.15; P.fov_mask = true; }
@@ -135,9 +140,6 @@ int main(int argc, char** argv) {
             next_report = k + 1 + v.nz / 10;
           }
         });
-    std::filesystem::path op(output);
-    const std::string truth_path =
-        truth_csv.empty() ? (op.parent_path() / (op.stem().string() + ".truth.csv")).string() : truth_csv;
     writer->commit();
     gx::seg::write_truth_csv(truth_path, truth, v);
     if (!common.quiet)
