@@ -229,17 +229,7 @@ int main(int argc, char** argv) {
       gx::write_h5md(out_h5, out);
     }
     if (!json_path.empty()) {
-      std::string text = summary.dump(2) + "\n";
-      if (json_path == "-") {
-        std::cout << text;
-      } else {
-        gx::AtomicOutput jo(json_path);
-        std::ofstream f(jo.temp_path());
-        f << text;
-        f.close();
-        if (!f) throw gx::Error("cannot write " + json_path);
-        jo.commit();
-      }
+      gx::write_text_file(json_path, summary.dump(2) + "\n");
     }
     return 0;
   });

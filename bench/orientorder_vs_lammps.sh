@@ -31,16 +31,19 @@ printf "%-9s %-8s %-12s %-12s %-8s %-12s %-12s %-10s\n" N threads lammps_s granx
 for N in "${sizes[@]}"; do
   [ -f pack_$N.dump ] || lmp -in gen.in -var N "$N" -log none -screen none
   # Our full set includes the granular temperature (eq 12), which needs velocities: the same dump
-  # with Gaussian velocities (fixed seed) appended; LAMMPS reads positions only either way.
+  # with Gaussian velocities (fixed seed) in place of LAMMPS' own (the readers refuse a column
+  # given twice); LAMMPS reads positions only either way.
   [ -f packv_$N.dump ] || $PY - "$N" <<'PYEOF'
 import sys, numpy as np
 N = sys.argv[1]
 lines = open(f"pack_{N}.dump").read().splitlines()
 h = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
-rows = lines[h + 1:]
+cols = lines[h].split()[2:]
+keep = [i for i, c in enumerate(cols) if c not in ("vx", "vy", "vz")]
+rows = [" ".join(r.split()[i] for i in keep) for r in lines[h + 1:]]
 v = np.random.default_rng(12).normal(size=(len(rows), 3))
 with open(f"packv_{N}.dump", "w") as o:
-    o.write("\n".join(lines[:h]) + "\n" + lines[h] + " vx vy vz\n")
+    o.write("\n".join(lines[:h]) + "\nITEM: ATOMS " + " ".join(cols[i] for i in keep) + " vx vy vz\n")
     o.write("\n".join(f"{r} {a:.6g} {b:.6g} {c:.6g}" for r, (a, b, c) in zip(rows, v)) + "\n")
 PYEOF
   for th in 1 2; do
@@ -68,7 +71,7 @@ N = sys.argv[1]
 ref = np.loadtxt(f"oo_{N}.dump", skiprows=9)
 ref = ref[np.argsort(ref[:, 0])]
 gx = np.genfromtxt(f"gx_{N}.csv", delimiter=",", names=True, dtype=None, encoding=None)
-ours = np.column_stack([gx["Q4"], gx["Q6"], gx["W4hat"], gx["W6hat"]])
+ours = np.column_stack([gx["q4"], gx["q6"], gx["w4"], gx["w6"]])  # the .h5 names (write_centres_csv)
 print(f"{np.abs(ours - ref[:, 1:5]).max():.1e}")
 PYEOF
 )

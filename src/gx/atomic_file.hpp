@@ -1,5 +1,10 @@
 // Write-to-temporary-then-rename, so that no reader ever sees a half-written output and a failed
-// or interrupted run leaves nothing under the final name.
+// or interrupted run leaves nothing under the final name. Only regular files are replaced:
+//  - a symlink to a file: the temporary lives beside the target and replaces it; the link stays;
+//  - a dangling symlink: refused (UsageError), never replaced by a file;
+//  - anything that is not a regular file (/dev/stdout, /dev/null, a FIFO, a device, a socket) and
+//    every path under /dev or /proc: written straight through (direct(): temp_path() is the path
+//    itself, commit() does nothing, a failure leaves what was written).
 #pragma once
 #include <string>
 
@@ -14,6 +19,10 @@ class AtomicOutput {
   ~AtomicOutput();  // removes the temporary unless commit() succeeded
 
   const std::string& temp_path() const { return temp_path_; }
+  // True when the output is written straight through (not a regular file, see above).
+  bool direct() const { return direct_; }
+  // For formats that seek (HDF5, TIFF, checkpoints): UsageError when the output is not a regular file.
+  void require_regular_file(const char* format) const;
   const std::string& final_path() const { return final_path_; }
   // Renames the temporary onto the final path; throws gx::Error on failure.
   void commit();
@@ -22,6 +31,7 @@ class AtomicOutput {
   std::string final_path_;
   std::string temp_path_;
   bool committed_ = false;
+  bool direct_ = false;
 };
 
 // Writes `text` to `path` through an AtomicOutput ("-" is standard output). For the small JSON

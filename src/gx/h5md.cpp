@@ -1346,6 +1346,7 @@ H5mdStreamWriter::H5mdStreamWriter(const std::string& path, const Packing& first
       // The layout is built under a temporary name and renamed once complete, so that the final
       // name only ever holds a readable file; frames are then appended in place.
       AtomicOutput out(path);
+      out.require_regular_file("HDF5");
       impl_->create(out.temp_path(), parameters);
       out.commit();
     } else {
@@ -1416,6 +1417,7 @@ void write_h5md_profiled(const std::string& path, const Trajectory& trajectory, 
   quiet_hdf5();
   if (trajectory.frames.empty()) throw Error("cannot write " + path + ": trajectory has no frames");
   AtomicOutput out(path);
+  out.require_regular_file("HDF5");
   StreamCore w;
   w.path = path;
   w.group = group;

@@ -650,6 +650,11 @@ TiffStackWriter::TiffStackWriter(const std::string& path, const Volume& v, int b
   if (bits != 8 && bits != 16) throw UsageError("TIFF output supports 8 or 16 bits");
   if (v.nx <= 0 || v.ny <= 0 || v.nz <= 0) throw UsageError(path + ": empty volume");
   impl_ = new Impl(path);
+  if (impl_->out.direct()) {  // libtiff seeks: a FIFO or /dev/stdout cannot hold a TIFF
+    delete impl_;
+    impl_ = nullptr;
+    throw UsageError(path + ": TIFF output needs a regular file (not a device, FIFO or /dev/stdout)");
+  }
   Impl& m = *impl_;
   m.nx = v.nx; m.ny = v.ny; m.nz = v.nz; m.bits = bits;
   m.spacing = v.spacing; m.spacing_known = v.spacing_known;

@@ -123,6 +123,7 @@ void open_in(std::ifstream& s, const std::string& path) {
 void write_checkpoint(const std::string& path, const CheckpointHeader& header, const DemSystem& csys) {
   DemSystem& sys = const_cast<DemSystem&>(csys);  // accessors only; nothing is modified
   AtomicOutput atomic(path);
+  atomic.require_regular_file("checkpoint");
   {
     std::ofstream s(atomic.temp_path(), std::ios::binary | std::ios::trunc);
     if (!s) throw Error("cannot write checkpoint " + atomic.temp_path());
