@@ -111,6 +111,9 @@ void write_run_json(const std::string& path, const gx::sim::Protocol& proto, con
 int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::string& ckpt, bool quiet,
                  const std::string& json) {
   install_signal_handlers();
+  if (proto.output_in_progress() != out && !quiet)
+    std::cerr << "demsim: " << out << " exists: the run writes " << proto.output_in_progress()
+              << " and replaces " << out << " only when it is complete\n";
   // Test hook (tests/cli/demsim_small.sh): raise SIGINT once this many vibration periods are done,
   // so that the interrupt/resume path is exercised deterministically through the real handler.
   const char* hook = std::getenv("GX_DEMSIM_SIGINT_AFTER_PERIODS");
@@ -125,7 +128,7 @@ int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::st
       quiet ? nullptr : &std::cerr);
   write_run_json(json, proto, out, done);
   if (!done) {
-    std::cerr << "demsim: interrupted; " << out << " holds " << proto.state().frames_written
+    std::cerr << "demsim: interrupted; " << proto.output_in_progress() << " holds " << proto.state().frames_written
               << " frames; continue with: demsim resume " << ckpt << "\n";
     return 130;
   }

@@ -69,4 +69,24 @@ printf '[material]\nfrictio = 0.2\n' > bad.toml
 [ ! -e x.h5 ] || fail "a failed run left x.h5"
 "$BIN/demsim" export-liggghts "${SMALL[@]}" -o deck 2>/dev/null || fail "export-liggghts"
 grep -q "pair_style gran model hertz tangential history" deck/in.demsim || fail "deck content"
+# An existing output survives every run that does not finish: a failing configuration, an
+# interrupted run (the new frames go to OUT.part, resumable), and is replaced only when the run is
+# complete (then equal, bit for bit, to the uninterrupted run; no .part left).
+cp toml.h5 old.h5; sha256sum old.h5 > old.sha
+"$BIN/demsim" run "${SMALL[@]}" --set particles.count=abc -o old.h5 2>/dev/null; [ $? -eq 2 ] || fail "bad value over old.h5"
+sha256sum -c --quiet old.sha || fail "a refused run changed the existing output"
+GX_DEMSIM_SIGINT_AFTER_PERIODS=1 "$BIN/demsim" run "${SMALL[@]}" -o old.h5 2> old.log; rc=$?
+[ $rc -eq 130 ] || { cat old.log; fail "interrupted run over old.h5: want exit 130, got $rc"; }
+sha256sum -c --quiet old.sha || fail "an interrupted run changed the existing output"
+grep -q "old.h5.part holds" old.log || fail "the interruption message does not name old.h5.part: $(tail -2 old.log)"
+/usr/bin/python3 -c "import h5py; assert h5py.File('old.h5.part','r')['particles/all/position/value'].shape[0] >= 1" \
+  || fail "old.h5.part is not a readable partial trajectory"
+"$BIN/demsim" resume old.h5.ckpt -q || fail "resume into old.h5.part"
+[ ! -e old.h5.part ] || fail "old.h5.part left after the run completed"
+/usr/bin/python3 - <<'PY' || fail "the completed run over old.h5 differs from the uninterrupted one"
+import h5py, numpy as np
+a = h5py.File("small.h5", "r")["particles/all/position/value"][:]
+b = h5py.File("old.h5", "r")["particles/all/position/value"][:]
+assert a.shape == b.shape and np.array_equal(a, b), (a.shape, b.shape)
+PY
 echo "demsim_small: OK"

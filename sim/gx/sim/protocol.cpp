@@ -427,7 +427,7 @@ bool Protocol::run(const std::function<bool()>& interrupted, std::ostream* progr
     save_checkpoint();
     progress_line(progress, "done", true);
   }
-  writer_->close();
+  writer_->finish();
   return true;
 }
 

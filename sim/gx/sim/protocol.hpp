@@ -70,6 +70,8 @@ class Protocol {
   // Runs to the end or until interrupted() returns true (then writes a checkpoint and returns false).
   bool run(const std::function<bool()>& interrupted, std::ostream* progress);
   void save_checkpoint();
+  // Where the frames are being written (the output, or OUTPUT.part while an older output exists).
+  const std::string& output_in_progress() { return writer_->working_path(); }
   // Tool, version, command line and input of this run: stored in sim.h5 (/parameters/provenance).
   void set_provenance(Provenance provenance) { provenance_ = std::move(provenance); }
 

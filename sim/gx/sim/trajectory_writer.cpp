@@ -1,10 +1,15 @@
 #include "gx/sim/trajectory_writer.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <cmath>
 #include <numeric>
 
 #include "gx/ana/order_analysis.hpp"
+#include "gx/errors.hpp"
 
 namespace gx::sim {
 
@@ -62,9 +67,20 @@ Packing make_frame(const DemSystem& sys, int stage, double periods, bool with_or
   return f;
 }
 
+const std::string& TrajectoryWriter::working_path() {
+  if (working_.empty()) {
+    std::error_code ec;
+    const std::string part = path_ + ".part";
+    // A resumed run continues the file it was writing; a new run spares an existing output.
+    const bool use_part = resume_ ? std::filesystem::exists(part, ec) : std::filesystem::exists(path_, ec);
+    working_ = use_part ? part : path_;
+  }
+  return working_;
+}
+
 void TrajectoryWriter::append(const Packing& frame) {
   if (!writer_) {
-    writer_ = std::make_unique<H5mdStreamWriter>(path_, frame, parameters_, !resume_, resume_frames_);
+    writer_ = std::make_unique<H5mdStreamWriter>(working_path(), frame, parameters_, !resume_, resume_frames_);
   }
   writer_->append(frame);
   ++frames_;
@@ -73,6 +89,13 @@ void TrajectoryWriter::append(const Packing& frame) {
 void TrajectoryWriter::close() {
   if (writer_) writer_->close();
   writer_.reset();
+}
+
+void TrajectoryWriter::finish() {
+  close();
+  const std::string& w = working_path();
+  if (w != path_ && std::rename(w.c_str(), path_.c_str()) != 0)
+    throw Error("cannot rename " + w + " to " + path_ + ": " + std::strerror(errno));
 }
 
 }  // namespace gx::sim

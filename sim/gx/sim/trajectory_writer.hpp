@@ -22,6 +22,9 @@ Packing make_frame(const DemSystem& sys, int stage, double periods, bool with_or
 // present, else the highest sphere top), metrics.md "Packing fraction / Global".
 double global_packing_fraction(const DemSystem& sys);
 
+// An existing file at the output path is never destroyed by a run that has not finished: the new
+// run then writes PATH.part (readable while it runs, resumable) and renames it onto PATH only when
+// the run is complete (finish()). Without an old file the run writes PATH itself from its first frame.
 class TrajectoryWriter {
  public:
   TrajectoryWriter(std::string path, std::map<std::string, std::string> parameters)
@@ -31,10 +34,15 @@ class TrajectoryWriter {
   void append(const Packing& frame);
   std::size_t frames_written() const { return frames_; }
   const std::string& path() const { return path_; }
+  // The file the frames go to: path(), or path() + ".part" while an older file sits at path().
+  const std::string& working_path();
+  // Closes the file (it stays valid: an interrupted run resumes into it).
   void close();
+  // The run is complete: close, and move PATH.part onto PATH.
+  void finish();
 
  private:
-  std::string path_;
+  std::string path_, working_;
   std::map<std::string, std::string> parameters_;
   std::unique_ptr<H5mdStreamWriter> writer_;
   std::size_t frames_ = 0, resume_frames_ = 0;
