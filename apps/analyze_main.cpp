@@ -229,7 +229,7 @@ int main(int argc, char** argv) {
       gx::write_h5md(out_h5, out);
     }
     if (!json_path.empty()) {
-      gx::write_text_file(json_path, summary.dump(2) + "\n");
+      gx::write_whole_file(json_path, summary.dump(2) + "\n");
     }
     return 0;
   });

@@ -206,7 +206,7 @@ int main(int argc, char** argv) {
       std::ifstream in(fs::path(out_dir) / "report.json", std::ios::binary);
       std::ostringstream text;
       text << in.rdbuf();
-      gx::write_text_file(json, text.str());
+      gx::write_whole_file(json, text.str());
     }
     if (!common.quiet) std::cerr << "compare: " << at() << "done\n";
     for (const auto& w : ctx.warnings) std::cerr << "compare: warning: " << w << "\n";

@@ -105,11 +105,11 @@ void write_run_json(const std::string& path, const gx::sim::Protocol& proto, con
   j["frames"] = proto.state().frames_written;
   j["periods_done"] = proto.state().periods_done;
   j["last_F6"] = proto.state().last_f6;
-  gx::write_text_file(path, j.dump(2) + "\n");
+  gx::write_whole_file(path, j.dump(2) + "\n");
 }
 
 int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::string& ckpt, bool quiet,
-                 const std::string& json) {
+                 const std::string& json, bool fresh) {
   install_signal_handlers();
   if (proto.output_in_progress() != out && !quiet)
     std::cerr << "demsim: " << out << " exists: the run writes " << proto.output_in_progress()
@@ -118,7 +118,9 @@ int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::st
   // so that the interrupt/resume path is exercised deterministically through the real handler.
   const char* hook = std::getenv("GX_DEMSIM_SIGINT_AFTER_PERIODS");
   const long long sigint_after = hook ? std::atoll(hook) : -1;
-  const bool done = proto.run(
+  bool done = false;
+  try {
+    done = proto.run(
       [&] {
         if (sigint_after >= 0 && !g_interrupted && proto.state().stage == gx::sim::Protocol::kVibrate &&
             proto.state().periods_done >= sigint_after)
@@ -126,6 +128,14 @@ int run_protocol(gx::sim::Protocol& proto, const std::string& out, const std::st
         return g_interrupted != 0;
       },
       quiet ? nullptr : &std::cerr);
+  } catch (const gx::InputError&) {
+    throw;
+  } catch (const gx::Error&) {
+    // A write failed (a full disk): a file this run created cannot be trusted, so it does not stay
+    // under the output name pretending to be valid. A resumed run's file keeps its earlier frames.
+    if (fresh) std::remove(proto.output_in_progress().c_str());
+    throw;
+  }
   write_run_json(json, proto, out, done);
   if (!done) {
     std::cerr << "demsim: interrupted; " << proto.output_in_progress() << " holds " << proto.state().frames_written
@@ -194,7 +204,7 @@ int main(int argc, char** argv) {
       } else {
         proto.insert_random();
       }
-      return run_protocol(proto, out, ckpt, common.quiet, json);
+      return run_protocol(proto, out, ckpt, common.quiet, json, true);
     }
     if (*res) {
       const gx::sim::CheckpointHeader h = gx::sim::read_checkpoint_header(resume_path);
@@ -206,7 +216,7 @@ int main(int argc, char** argv) {
       if (!common.quiet)
         std::cerr << "demsim: resuming at t = " << proto.system().time() << " s, step " << proto.system().step_count()
                   << ", " << proto.state().periods_done << " periods done\n";
-      return run_protocol(proto, h.output_path, resume_path, common.quiet, json);
+      return run_protocol(proto, h.output_path, resume_path, common.quiet, json, false);
     }
     if (*exp) {
       gx::check_outputs({{eo.protocol}, {}, {deck_dir}});

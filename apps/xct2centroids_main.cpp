@@ -129,7 +129,7 @@ void write_summary_json(const std::string& path, const std::string& scan, const 
                     {"tilt_deg", std::acos(std::min(1.0, std::abs(cf.axis_dir.z()))) * 180 / M_PI},
                     {"wall_rms_vox", cf.wall_rms}};
   j["seconds"] = seconds;
-  gx::write_text_file(path, j.dump(2) + "\n");
+  gx::write_whole_file(path, j.dump(2) + "\n");
 }
 
 }  // namespace
@@ -318,11 +318,12 @@ int main(int argc, char** argv) {
       dvox = pipe.diameter_vox();
       seeds = pipe.seeds();
       params["seg.diameter_vox"] = num(dvox);
-      write_outputs(out, beads, cf, dvox, vs_mm, voxel_units, params, prov);
+      // QA images first: when they cannot be written (a full disk) the old exp.h5 stays as it was.
       if (!out.qa.empty()) {
         auto files = write_qa_images(out.qa, v, beads, cf, voxel_units ? 1.0 : vs_mm, out_unit);
         if (!quiet) std::fprintf(stderr, "xct2centroids: wrote %zu QA images to %s\n", files.size(), out.qa.c_str());
       }
+      write_outputs(out, beads, cf, dvox, vs_mm, voxel_units, params, prov);
     } else {
       // Overlap: one expected diameter (+ fit reach); estimated from the first slab if not given.
       double d_est = sp.diameter_vox;
@@ -366,8 +367,7 @@ int main(int argc, char** argv) {
       } else {
         params["seg.slab"] = std::to_string(n_slabs) + " slabs";
       }
-      write_outputs(out, beads, cf, dvox, vs_mm, voxel_units, params, prov);
-      if (!out.qa.empty()) {
+      if (!out.qa.empty()) {  // first, as above
         // QA from the central pages only (the whole volume is not in memory).
         ReadVolumeOptions ro;
         const int zc = k_only >= 0 ? (ranges[0].core_begin + ranges[0].core_end) / 2 : info.nz / 2;
@@ -376,6 +376,7 @@ int main(int argc, char** argv) {
         Volume v = read_volume(scan, ro);
         write_qa_images(out.qa, v, beads, cf, voxel_units ? 1.0 : vs_mm, out_unit);
       }
+      write_outputs(out, beads, cf, dvox, vs_mm, voxel_units, params, prov);
     }
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     print_summary(scan, beads, cf, dvox, voxel_units ? 1.0 : vs_mm, out_unit, secs, seeds);

@@ -104,7 +104,7 @@ void AtomicOutput::commit() {
   committed_ = true;
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
+void write_whole_file(const std::string& path, const std::string& text) {
   if (path == "-") {
     std::fwrite(text.data(), 1, text.size(), stdout);
     std::fflush(stdout);

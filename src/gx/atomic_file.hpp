@@ -34,9 +34,9 @@ class AtomicOutput {
   bool direct_ = false;
 };
 
-// Writes `text` to `path` through an AtomicOutput ("-" is standard output). For the small JSON
-// summaries every tool's --json writes.
-void write_text_file(const std::string& path, const std::string& text);
+// Writes `bytes` to `path` through an AtomicOutput ("-" is standard output): the small outputs
+// written in one piece (every tool's --json summary, the QA PNGs).
+void write_whole_file(const std::string& path, const std::string& bytes);
 
 // Registers a temporary file to be removed if the process gets SIGINT/SIGTERM (then re-raises).
 void register_temp_for_signal_cleanup(const std::string& path);

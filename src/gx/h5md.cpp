@@ -45,8 +45,19 @@ struct H5Fail : std::runtime_error {
 };
 
 // The innermost HDF5 error description (e.g. "truncated file: eof = ..."), for one-line messages.
+// The system error of a failed write ("... error message = 'No space left on device', ...") is what
+// a user can act on; newlines never reach the one-line message.
 herr_t walk_cb(unsigned n, const H5E_error2_t* err, void* data) {
-  if (n == 0 && err->desc) *static_cast<std::string*>(data) = err->desc;
+  if (n != 0 || !err->desc) return 0;
+  std::string d = err->desc;
+  const std::string key = "error message = '";
+  if (auto i = d.find(key); i != std::string::npos) {
+    const auto j = d.find('\'', i + key.size());
+    d = d.substr(0, d.find(':')) + ": " + d.substr(i + key.size(), j == std::string::npos ? std::string::npos : j - i - key.size());
+  }
+  for (char& c : d)
+    if (c == '\n' || c == '\r') c = ' ';
+  *static_cast<std::string*>(data) = d;
   return 0;
 }
 std::string h5_detail() {
@@ -56,6 +67,11 @@ std::string h5_detail() {
 }
 
 void quiet_hdf5() {
+  // No library shutdown at exit: after a failed close (a full disk) HDF5's exit handler closes the
+  // file again and crashed in H5F__close_cb (exit 139). The OS reclaims everything at exit anyway;
+  // it has to be said before the library's first call, and this is the first call of every API.
+  static const bool once = (H5dont_atexit(), true);
+  (void)once;
   // HDF5 prints its whole error stack to stderr by default; we report one line instead.
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
 }

@@ -24,7 +24,7 @@ TEST(AtomicOutput, SymlinkTargetReplacedLinkKept) {
   ScratchDir dir;
   const std::string target = dir.write("target.json", "old\n");
   fs::create_symlink(target, dir.file("link.json"));
-  gx::write_text_file(dir.file("link.json"), "new\n");
+  gx::write_whole_file(dir.file("link.json"), "new\n");
   EXPECT_TRUE(fs::is_symlink(dir.file("link.json")));
   EXPECT_EQ(read_text(target), "new\n");
   EXPECT_EQ(dir.entries(), 2u);  // no temporary left
@@ -33,14 +33,14 @@ TEST(AtomicOutput, SymlinkTargetReplacedLinkKept) {
 TEST(AtomicOutput, DanglingSymlinkRefused) {
   ScratchDir dir;
   fs::create_symlink(dir.file("missing.json"), dir.file("dangling.json"));
-  EXPECT_THROW(gx::write_text_file(dir.file("dangling.json"), "x"), gx::UsageError);
+  EXPECT_THROW(gx::write_whole_file(dir.file("dangling.json"), "x"), gx::UsageError);
   EXPECT_TRUE(fs::is_symlink(dir.file("dangling.json")));
   EXPECT_FALSE(fs::exists(dir.file("missing.json")));
 }
 
 TEST(AtomicOutput, SpecialFilesWrittenThrough) {
   ScratchDir dir;
-  gx::write_text_file("/dev/null", "nothing\n");
+  gx::write_whole_file("/dev/null", "nothing\n");
   struct stat st;
   ASSERT_EQ(::stat("/dev/null", &st), 0);
   EXPECT_TRUE(S_ISCHR(st.st_mode));
@@ -48,7 +48,7 @@ TEST(AtomicOutput, SpecialFilesWrittenThrough) {
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   std::string got;
   std::thread reader([&] { got = read_text(fifo); });
-  gx::write_text_file(fifo, "through the pipe\n");
+  gx::write_whole_file(fifo, "through the pipe\n");
   reader.join();
   EXPECT_EQ(got, "through the pipe\n");
   ASSERT_EQ(::lstat(fifo.c_str(), &st), 0);

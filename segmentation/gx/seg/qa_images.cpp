@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "gx/atomic_file.hpp"
 #include "gx/errors.hpp"
 
 namespace gx::seg {
@@ -53,7 +54,11 @@ std::vector<std::string> write_qa_images(const std::string& folder, const Volume
   std::vector<std::string> written;
   auto save = [&](const std::string& name, const cv::Mat& m) {
     const std::string p = (std::filesystem::path(folder) / name).string();
-    if (!cv::imwrite(p, m)) throw Error(p + ": cannot write PNG");
+    // Encoded in memory and written by us: libpng prints its own errors to stderr, and the file
+    // appears whole or not at all.
+    std::vector<unsigned char> png;
+    if (!cv::imencode(".png", m, png)) throw Error(p + ": cannot encode PNG");
+    write_whole_file(p, std::string(png.begin(), png.end()));
     written.push_back(p);
   };
   auto draw = [&](cv::Mat& img, int axis, int pos) {
