@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Every command of the docs runs: the ```sh blocks of README.md, docs/*.md and sample_data/README.md.
 
-usage: docs_commands.py BIN_DIR SCRATCH_DIR [--only SUBSTRING] [--list] [--timeout S]
+usage: docs_commands.py BIN_DIR SCRATCH_DIR [--only SUBSTRING] [--timeout S] | --list
 
 Only fences whose info string is `sh` are run; plain ``` blocks (synopses with placeholders,
 outputs) are not. The blocks of one file run in order in one scratch folder per file, so a later
@@ -15,6 +15,7 @@ An HTML comment on the line just before the fence changes how a block runs:
   <!-- docs-test: expect-exit N -->                    an example of an error: passes on exit N
 Prints one line per block and `docs_commands: N passed, M failed, K skipped`; exits 1 on a failure.
 """
+import argparse
 import os
 import re
 import shlex
@@ -138,39 +139,34 @@ def run_block(script, work, folder, timeout):
 
 
 def main():
-    args = sys.argv[1:]
-    opts = {"--only": None, "--timeout": "120"}
-    flags = set()
-    pos = []
-    while args:
-        a = args.pop(0)
-        if a in opts:
-            opts[a] = args.pop(0)
-        elif a == "--list":
-            flags.add(a)
-        else:
-            pos.append(a)
-    if len(pos) != 2 and "--list" not in flags:
-        sys.exit(__doc__.split("\n\n")[1])
-    timeout = float(opts["--timeout"])
+    ap = argparse.ArgumentParser(description="Run every ```sh block of the docs (see the module comment).")
+    ap.add_argument("bin_dir", nargs="?", help="the tools' folder (build/bin)")
+    ap.add_argument("scratch", nargs="?", help="scratch folder, one subfolder per doc file")
+    ap.add_argument("--only", help="run only the doc files whose path contains this")
+    ap.add_argument("--list", action="store_true", help="print the blocks and their markers, run nothing")
+    ap.add_argument("--timeout", type=float, default=120, help="seconds per block (default 120)")
+    a = ap.parse_args()
+    if not a.list and not (a.bin_dir and a.scratch):
+        ap.error("BIN_DIR and SCRATCH are needed unless --list")
+    timeout = a.timeout
     counts = {"passed": 0, "failed": 0, "skipped": 0}
     start = time.time()
     for path in doc_files():
         rel = str(path.relative_to(REPO))
-        if opts["--only"] and opts["--only"] not in rel:
+        if a.only and a.only not in rel:
             continue
         bl, errors = blocks(path)
         for line, msg in errors:
             print(f"{rel}:{line}: fail: {msg}")
             counts["failed"] += 1
-        if "--list" in flags:
+        if a.list:
             for line, text, m in bl:
                 print(f"--- {rel}:{line} {m}\n{text}", end="")
             continue
         if not bl:
             continue
-        bin_dir = Path(pos[0]).resolve()
-        folder = Path(pos[1]).resolve() / rel.replace("/", "_").removesuffix(".md")
+        bin_dir = Path(a.bin_dir).resolve()
+        folder = Path(a.scratch).resolve() / rel.replace("/", "_").removesuffix(".md")
         work = prepare(folder, bin_dir)
         for line, text, m in bl:
             where = f"{rel}:{line}"
@@ -204,7 +200,7 @@ def main():
             print("".join(f"    {l}\n" for l in text.splitlines()), end="")
             print("  last 20 lines of its output:")
             print("".join(f"    {l}\n" for l in out[-20:]), end="", flush=True)
-    if "--list" in flags:
+    if a.list:
         return 0
     print(f"docs_commands: {counts['passed']} passed, {counts['failed']} failed, {counts['skipped']} skipped"
           f" ({time.time() - start:.0f} s)")

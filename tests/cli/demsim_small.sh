@@ -69,6 +69,22 @@ printf '[material]\nfrictio = 0.2\n' > bad.toml
 [ ! -e x.h5 ] || fail "a failed run left x.h5"
 "$BIN/demsim" export-liggghts "${SMALL[@]}" -o deck 2>/dev/null || fail "export-liggghts"
 grep -q "pair_style gran model hertz tangential history" deck/in.demsim || fail "deck content"
+# A damaged checkpoint never resumes: 6 single-bit flips spread over the file, a truncated copy and
+# a copy with bytes appended: exit 3, one line naming the file (2 of 6 flips used to resume silently
+# with other results, others crashed in the force loop).
+size=$(stat -c %s small.h5.ckpt)
+for k in 1 2 3 4 5 6; do
+  off=$(( size * k / 7 ))
+  cp small.h5.ckpt flip.ckpt
+  /usr/bin/python3 -c "
+import sys; p, o = 'flip.ckpt', int(sys.argv[1]); b = bytearray(open(p, 'rb').read()); b[o] ^= 0x10; open(p, 'wb').write(b)" "$off"
+  "$BIN/demsim" resume flip.ckpt 2> flip.err; rc=$?
+  [ $rc -eq 3 ] && [ "$(wc -l < flip.err)" -eq 1 ] && grep -q "flip.ckpt" flip.err || fail "bit flip at $off: exit $rc: $(cat flip.err)"
+done
+head -c $(( size - 100 )) small.h5.ckpt > cut.ckpt
+"$BIN/demsim" resume cut.ckpt 2> /dev/null; [ $? -eq 3 ] || fail "truncated checkpoint: want exit 3"
+{ cat small.h5.ckpt; echo junk; } > long.ckpt
+"$BIN/demsim" resume long.ckpt 2> /dev/null; [ $? -eq 3 ] || fail "checkpoint with appended bytes: want exit 3"
 # An existing output survives every run that does not finish: a failing configuration, an
 # interrupted run (the new frames go to OUT.part, resumable), and is replaced only when the run is
 # complete (then equal, bit for bit, to the uninterrupted run; no .part left).

@@ -1,22 +1,30 @@
 #include "gx/sim/checkpoint.hpp"
 
+#include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iterator>
+#include <sstream>
 #include <type_traits>
 #include <vector>
 
 #include "gx/atomic_file.hpp"
 #include "gx/errors.hpp"
+#include "gx/sha256.hpp"
 
 namespace gx::sim {
 
 namespace {
 constexpr char kMagic[8] = {'G', 'X', 'D', 'E', 'M', 'C', 'K', 'P'};
-constexpr std::uint32_t kVersion = 2;  // 2: + force-loop row partition
+// 2: + force-loop row partition; 3: + SHA-256 of everything before it, then "END!" (a flipped bit
+// resumed silently with wrong data, or crashed in the force loop on a broken neighbour list).
+constexpr std::uint32_t kVersion = 3;
+constexpr std::size_t kDigest = 32, kTail = 4;
 
 class Out {
  public:
-  explicit Out(std::ofstream& s) : s_(s) {}
+  explicit Out(std::ostream& s) : s_(s) {}
   template <class T>
   void pod(const T& v) {
     static_assert(std::is_trivially_copyable_v<T>);
@@ -33,12 +41,12 @@ class Out {
   }
 
  private:
-  std::ofstream& s_;
+  std::ostream& s_;
 };
 
 class In {
  public:
-  In(std::ifstream& s, std::string path) : s_(s), path_(std::move(path)) {}
+  In(std::istream& s, std::string path) : s_(s), path_(std::move(path)) {}
   template <class T>
   T pod() {
     T v{};
@@ -68,7 +76,7 @@ class In {
   void check() {
     if (!s_) throw InputError(path_, "truncated checkpoint");
   }
-  std::ifstream& s_;
+  std::istream& s_;
   std::string path_;
 };
 
@@ -108,16 +116,53 @@ CheckpointHeader read_header(In& in) {
   return h;
 }
 
-void open_in(std::ifstream& s, const std::string& path) {
-  s.open(path, std::ios::binary);
-  if (!s) throw InputError(path, "cannot open checkpoint");
-  char magic[8];
-  s.read(magic, 8);
-  if (!s || std::memcmp(magic, kMagic, 8) != 0) throw InputError(path, "not a demsim checkpoint");
+// The whole file, checked before anything is parsed: magic, version, the SHA-256 of the payload
+// and the end mark. Returns a stream over magic + version + payload.
+std::istringstream open_in(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw InputError(path, "cannot open checkpoint");
+  std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (f.bad()) throw InputError(path, "cannot read checkpoint");
+  if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) throw InputError(path, "not a demsim checkpoint");
   std::uint32_t version = 0;
-  s.read(reinterpret_cast<char*>(&version), sizeof(version));
-  if (!s || version != kVersion) throw InputError(path, "unsupported checkpoint version");
+  if (bytes.size() >= 12) std::memcpy(&version, bytes.data() + 8, sizeof(version));
+  if (version != kVersion) throw InputError(path, "unsupported checkpoint version " + std::to_string(version));
+  if (bytes.size() < 12 + kDigest + kTail || bytes.compare(bytes.size() - kTail, kTail, "END!") != 0)
+    throw InputError(path, "truncated checkpoint");
+  const std::size_t body = bytes.size() - kDigest - kTail;
+  Sha256 h;
+  h.update(bytes.data(), body);
+  const auto d = h.digest();
+  if (std::memcmp(d.data(), bytes.data() + body, kDigest) != 0)
+    throw InputError(path, "corrupt checkpoint (SHA-256 of its contents does not match)");
+  bytes.resize(body);
+  std::istringstream s(std::move(bytes));
+  s.seekg(12);
+  return s;
 }
+// Field by field, what the force loop relies on (the SHA-256 guards against damage; this against a
+// checkpoint that is whole but wrong): finite state, positive radii and masses, a neighbour list
+// whose offsets rise to its length and whose indices name particles.
+void validate_state(const std::string& path, DemSystem& sys) {
+  auto& p = sys.particles();
+  const std::size_t n = p.id.size();
+  if (n == 0) throw InputError(path, "corrupt checkpoint (no particles)");
+  for (auto* a : p.double_arrays())
+    for (double v : *a)
+      if (!std::isfinite(v)) throw InputError(path, "corrupt checkpoint (non-finite particle state)");
+  for (double r : p.radius)
+    if (!(r > 0)) throw InputError(path, "corrupt checkpoint (radius not positive)");
+  const auto& start = sys.list().start_mut();
+  const auto& nb = sys.list().neighbours_mut();
+  if (start.front() != 0 || start.back() != nb.size()) throw InputError(path, "corrupt checkpoint (neighbour list)");
+  for (std::size_t i = 0; i < n; ++i)
+    if (start[i] > start[i + 1]) throw InputError(path, "corrupt checkpoint (neighbour list offsets)");
+  for (uint32_t j : nb)
+    if (j >= n) throw InputError(path, "corrupt checkpoint (neighbour index out of range)");
+  for (double v : sys.history().pair_xi)
+    if (!std::isfinite(v)) throw InputError(path, "corrupt checkpoint (slip history)");
+}
+
 }  // namespace
 
 void write_checkpoint(const std::string& path, const CheckpointHeader& header, const DemSystem& csys) {
@@ -125,8 +170,7 @@ void write_checkpoint(const std::string& path, const CheckpointHeader& header, c
   AtomicOutput atomic(path);
   atomic.require_regular_file("checkpoint");
   {
-    std::ofstream s(atomic.temp_path(), std::ios::binary | std::ios::trunc);
-    if (!s) throw Error("cannot write checkpoint " + atomic.temp_path());
+    std::ostringstream s(std::ios::binary);
     s.write(kMagic, 8);
     s.write(reinterpret_cast<const char*>(&kVersion), sizeof(kVersion));
     Out o(s);
@@ -157,24 +201,31 @@ void write_checkpoint(const std::string& path, const CheckpointHeader& header, c
     o.pod(sys.params().dt);
     o.pod(sys.params().skin);
     o.vec(sys.partition_mut());
-    const char end[4] = {'E', 'N', 'D', '!'};
-    s.write(end, 4);
-    s.flush();
-    if (!s) throw Error("writing checkpoint " + atomic.temp_path() + " failed (disk full?)");
+    std::string bytes = std::move(s).str();
+    Sha256 h;
+    h.update(bytes.data(), bytes.size());
+    const auto d = h.digest();
+    bytes.append(reinterpret_cast<const char*>(d.data()), d.size());
+    bytes.append("END!", kTail);
+    std::ofstream f(atomic.temp_path(), std::ios::binary | std::ios::trunc);
+    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    f.flush();
+    if (!f) throw Error("cannot write checkpoint " + atomic.temp_path() + ": " + std::strerror(errno));
   }
   atomic.commit();
 }
 
 CheckpointHeader read_checkpoint_header(const std::string& path) {
-  std::ifstream s;
-  open_in(s, path);
+  std::istringstream s = open_in(path);
   In in(s, path);
-  return read_header(in);
+  CheckpointHeader h = read_header(in);
+  if (h.state.stage < 0 || h.state.stage > 4 || !(h.state.periods_done >= 0) || h.output_path.empty())
+    throw InputError(path, "corrupt checkpoint (run state)");
+  return h;
 }
 
 void read_checkpoint_state(const std::string& path, DemSystem& sys) {
-  std::ifstream s;
-  open_in(s, path);
+  std::istringstream s = open_in(path);
   In in(s, path);
   (void)read_header(in);
   auto& p = sys.particles();
@@ -192,6 +243,7 @@ void read_checkpoint_state(const std::string& path, DemSystem& sys) {
   if (sys.list().start_mut().size() != n + 1 || sys.list().reference_mut().size() != 3 * n ||
       sys.history().wall_xi.size() != static_cast<std::size_t>(kWallCount) * 3 * n)
     throw InputError(path, "corrupt checkpoint (list sizes)");
+  validate_state(path, sys);
   Walls& w = sys.walls();
   w.cylinder.radius = in.pod<double>();
   w.bottom.amplitude = in.pod<double>();
@@ -214,9 +266,7 @@ void read_checkpoint_state(const std::string& path, DemSystem& sys) {
   sys.update_uniformity();
   sys.refresh_list_state();
   sys.partition_mut() = in.vec<uint32_t>();  // checked against the thread count at the next evaluation
-  char end[4];
-  s.read(end, 4);
-  if (!s || std::memcmp(end, "END!", 4) != 0) throw InputError(path, "truncated checkpoint");
+  if (s.peek() != std::char_traits<char>::eof()) throw InputError(path, "corrupt checkpoint (trailing data)");
 }
 
 }  // namespace gx::sim
