@@ -32,9 +32,11 @@ int main(int argc, char** argv) {
     int gen_iterations = gx::seg::SyntheticPackingParams{}.max_iterations;
     app.add_option("packing", input, "packing file (exp.h5, sim.h5 [last frame], xyz, dump, csv)");
     app.add_option("-o,--output", output, "output TIFF (multi-page)")->required();
-    app.add_option("--generate", generate, "instead of a file: random dense packing of N beads (2.3 mm) in a cylinder");
-    app.add_option("--generate-container-diameters", gen_container_d, "with --generate: cylinder inner diameter in bead diameters (default: bed as high as wide)");
-    app.add_option("--generate-polydispersity", gen_poly, "with --generate: relative sd of the radii");
+    app.add_option("--generate", generate, "instead of a file: random dense packing of N beads (2.3 mm) in a cylinder")
+        ->check(CLI::Range(1, 10000000));
+    app.add_option("--generate-container-diameters", gen_container_d, "with --generate: cylinder inner diameter in bead diameters (default: bed as high as wide)")
+        ->check(CLI::Range(2.0, 10000.0));
+    app.add_option("--generate-polydispersity", gen_poly, "with --generate: relative sd of the radii")->check(CLI::Range(0.0, 0.3));
     app.add_option("--generate-seed", gen_seed, "with --generate: random seed");
     app.add_option("--generate-iterations", gen_iterations, "with --generate: relaxation iterations after the growth (fewer: faster, larger residual overlaps)")
         ->check(CLI::Range(10, 1000000));
@@ -42,24 +44,25 @@ int main(int argc, char** argv) {
     app.add_option("--preset", preset, "clean | moderate | hard (set blur, noise, rings, cupping, FOV; later options override)")
         ->check(CLI::IsMember({"clean", "moderate", "hard", "als"}));
     app.add_option("--voxels-per-diameter", P.voxels_per_diameter, "voxels per mean bead diameter")->check(CLI::Range(3.0, 200.0));
-    auto* o_blur = app.add_option("--blur", P.blur, "PSF Gaussian sigma (voxels)");
-    auto* o_noise = app.add_option("--noise", P.noise, "Gaussian noise sd (grey values)");
-    auto* o_pois = app.add_option("--poisson", P.poisson_scale, "Poisson noise: counts per grey unit (0: off)");
-    auto* o_rings = app.add_option("--rings", P.rings, "ring-artefact amplitude sd (grey values)");
+    auto* o_blur = app.add_option("--blur", P.blur, "PSF Gaussian sigma (voxels)")->check(CLI::Range(0.0, 20.0));
+    auto* o_noise = app.add_option("--noise", P.noise, "Gaussian noise sd (grey values)")->check(CLI::NonNegativeNumber);
+    auto* o_pois = app.add_option("--poisson", P.poisson_scale, "Poisson noise: counts per grey unit (0: off)")->check(CLI::NonNegativeNumber);
+    auto* o_rings = app.add_option("--rings", P.rings, "ring-artefact amplitude sd (grey values)")->check(CLI::NonNegativeNumber);
     auto* o_roff = app.add_option("--rotation-offset", P.rotation_offset, "distance of the rotation axis (ring centre) from the container axis (voxels)");
-    auto* o_cup = app.add_option("--cupping", P.cupping, "relative darkening of the centre (0..1)");
+    auto* o_cup = app.add_option("--cupping", P.cupping, "relative darkening of the centre (0..1)")->check(CLI::Range(0.0, 1.0));
     auto* o_fov = app.add_flag("--fov", P.fov_mask, "zero outside the circular field of view");
     app.add_flag("--no-container", no_container, "do not render the wall and plate");
-    app.add_option("--wall-thickness", P.wall_thickness, "wall thickness (bead diameters)");
-    app.add_option("--plate-thickness", P.plate_thickness, "plate thickness (bead diameters)");
+    app.add_option("--wall-thickness", P.wall_thickness, "wall thickness (bead diameters)")->check(CLI::Range(0.0, 100.0));
+    app.add_option("--plate-thickness", P.plate_thickness, "plate thickness (bead diameters)")->check(CLI::Range(0.0, 100.0));
     app.add_option("--grey", P.mu_bead, "bead grey value");
     app.add_option("--grey-pore", P.mu_pore, "pore grey value");
     app.add_option("--grey-wall", P.mu_wall, "wall/plate grey value");
     app.add_option("--crop", crop, "z-range z0:z1 of the output (voxels; beads cut at top and bottom)");
-    app.add_option("--crop-xy", P.crop_xy, "voxels removed on each side in x and y");
+    app.add_option("--crop-xy", P.crop_xy, "voxels removed on each side in x and y")->check(CLI::NonNegativeNumber);
     app.add_option("--bits", P.bits, "8 or 16")->check(CLI::IsMember({8, 16}));
     app.add_option("--seed", P.seed, "noise/ring random seed");
-    app.add_option("--physical-diameter", P.physical_diameter_mm, "dimensionless packings: mean bead diameter in mm (default 2.3)");
+    app.add_option("--physical-diameter", P.physical_diameter_mm, "dimensionless packings: mean bead diameter in mm (default 2.3)")
+        ->check(CLI::PositiveNumber);
     std::string truth_csv;
     app.add_option("--csv", truth_csv, "ground-truth CSV: id,x,y,z,r (mm, container frame), voxel coordinates "
                    "(default: OUTPUT stem + .truth.csv)");

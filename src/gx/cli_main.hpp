@@ -3,7 +3,9 @@
 #include <CLI/CLI.hpp>
 #include <malloc.h>
 
+#include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -53,9 +55,25 @@ inline void reuse_freed_memory() {
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
 }
 
+// Every floating-point option of every tool refuses NaN and infinities ("--until-F6 nan" was
+// accepted): the one place where that rule lives. Ranges per option are CLI11 checks beside it.
+inline void require_finite_numbers(CLI::App& app) {
+  static const CLI::Validator finite(
+      [](std::string& text) {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        return std::isfinite(v) ? std::string() : "value " + text + " is not a finite number";
+      },
+      "FINITE");
+  for (CLI::Option* o : app.get_options())
+    if (o->get_type_name().rfind("FLOAT", 0) == 0) o->check(finite);
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) require_finite_numbers(*sub);
+}
+
 // Parses the command line; --help / --version print their text on stdout and return false (the
 // caller then returns kExitOk). Other parse errors propagate to run_main (exit 2).
 inline bool parse_or_help(CLI::App& app, int argc, char** argv) {
+  require_finite_numbers(app);
   try {
     app.parse(argc, argv);
     return true;

@@ -208,6 +208,7 @@ void Config::load_toml(const std::string& path) {
 double Config::get_double(const std::string& key) const {
   double d = 0;
   if (!parse_double(get_string(key), d)) throw UsageError(key + ": not a number");
+  if (!std::isfinite(d)) throw UsageError(key + ": not a finite number (" + get_string(key) + ")");
   return d;
 }
 long long Config::get_int(const std::string& key) const {

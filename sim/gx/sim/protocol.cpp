@@ -85,11 +85,20 @@ RunSettings derive_settings(const Config& c) {
   require(s.checkpoint_every >= 1, "checkpoint.every_periods must be >= 1");
   s.until_f6 = c.get_double("until_f6");
   require(s.until_f6 <= 1.0, "until_f6 must be <= 1");
-  s.seed = static_cast<std::uint64_t>(c.get_int("seed"));
+  const long long seed = c.get_int("seed");
+  require(seed >= 0, "seed must be >= 0");
+  s.seed = static_cast<std::uint64_t>(seed);
 
   s.rayleigh_time = rayleigh_time(s.particle_radius, m);
   double dt = c.get_double("time.dt");
   require(dt >= 0, "time.dt must be >= 0");
+  // Velocity Verlet with Hertz contacts is unstable beyond a fraction of the Rayleigh time.
+  {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "time.dt = %g s exceeds the Rayleigh time %.3g s (unstable; 0 picks "
+                  "time.rayleigh_fraction x the Rayleigh time)", dt, s.rayleigh_time);
+    require(dt <= s.rayleigh_time, msg);
+  }
   if (dt == 0) {
     const double frac = c.get_double("time.rayleigh_fraction");
     require(frac > 0 && frac <= 1, "time.rayleigh_fraction must be in (0, 1]");
