@@ -4,6 +4,7 @@
 
 #include <hdf5.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -741,6 +742,25 @@ class Reader {
     return q;
   }
 
+  // Before anything is allocated from a dataset's shape: an uncompressed dataset cannot hold more
+  // than the file, and nothing may need more than half of this machine's memory (a 2 KB file
+  // declaring 2e9 particles allocated 48 GB before).
+  void check_fits(hid_t d, const std::string& name, const std::vector<hsize_t>& dims) {
+    long double bytes = 8;
+    for (hsize_t x : dims) bytes *= static_cast<long double>(x);
+    struct stat st;
+    const long double file_bytes = ::stat(path_.c_str(), &st) == 0 ? static_cast<long double>(st.st_size) : 0;
+    Handle dcpl(H5Dget_create_plist(d), H5Pclose);
+    const bool filtered = dcpl.valid() && H5Pget_nfilters(dcpl) > 0;
+    const long double mem = static_cast<long double>(::sysconf(_SC_PHYS_PAGES)) * ::sysconf(_SC_PAGE_SIZE);
+    auto gib = [](long double b) { return std::to_string(static_cast<double>(b / (1024.0L * 1024 * 1024))) + " GiB"; };
+    if (!filtered && bytes > file_bytes)
+      bad(name + ": shape " + join_dims(dims) + " needs " + gib(bytes) + ", more than the file holds (" +
+          std::to_string(static_cast<long long>(file_bytes)) + " bytes)");
+    if (mem > 0 && bytes > mem / 2)
+      bad(name + ": shape " + join_dims(dims) + " needs " + gib(bytes) + ", more than half of this machine's memory");
+  }
+
   std::string unit_of(const std::string& dpath) {
     Handle d = dataset_open(file_, dpath);
     return attr_exists(d, "unit") ? attr_read_string(d, "unit") : std::string();
@@ -799,6 +819,7 @@ class Reader {
       if (dims.size() != 3 || dims[2] != 3) bad(v + ": shape " + join_dims(dims) + ", expected [T,N,3]");
       n_ = dims[1];
       if (n_ == 0) bad(v + ": holds no particles (N = 0)");
+      check_fits(d, v, dims);
     }
     element(pos_path_, {n_, 3}, true, &has_time_);
     pos_factor_ = length_unit_factor(pos_path_ + "/value");
