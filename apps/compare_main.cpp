@@ -127,6 +127,7 @@ int main(int argc, char** argv) {
     app.add_option("--synthetic-exp", synth_exp, "")->group("");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     if (common.threads > 0) omp_set_num_threads(common.threads);
+    gx::catch_interrupts();  // Ctrl-C / SIGTERM: the output folder being built is removed
     if (!sim_paths.empty())
       sim_path = sim_paths.size() == 1 ? sim_paths.front()
                                        : sim_paths.front() + " (and " + std::to_string(sim_paths.size() - 1) + " more)";
@@ -186,7 +187,9 @@ int main(int argc, char** argv) {
     sim.load(sim_paths);
     if (!common.quiet) std::cerr << "compare: " << at() << "matching and distances (" << sim.frames().size() << " frames)\n";
     gx::cmp::CompareRun run(co);
+    gx::throw_if_interrupted();
     run.compute(exp, sim);
+    gx::throw_if_interrupted();
     const gx::cmp::CompareResult& r = run.result();
 
     TempDir tmp{fs::path(out_dir)};
@@ -200,7 +203,9 @@ int main(int argc, char** argv) {
     ctx.warnings = r.warnings;
     for (const auto& w : fw.warnings()) ctx.warnings.push_back(w);
     if (!common.quiet) std::cerr << "compare: " << at() << "reports\n";
+    gx::throw_if_interrupted();
     gx::cmp::write_reports(r, fw.figures(), ctx, tmp.path().string());
+    gx::throw_if_interrupted();
     tmp.commit();
     if (!json.empty()) {
       std::ifstream in(fs::path(out_dir) / "report.json", std::ios::binary);

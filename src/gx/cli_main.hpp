@@ -14,6 +14,7 @@
 #include <string>
 
 #include "gx/errors.hpp"
+#include "gx/interrupt.hpp"
 #include "gx/version.hpp"
 
 namespace gx {
@@ -33,6 +34,9 @@ inline int run_main(const char* tool, const std::function<int()>& body) {
   } catch (const InputError& e) {
     std::cerr << tool << ": bad input: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const Interrupted& e) {
+    std::cerr << tool << ": interrupted (signal " << e.signal() << "); no output written\n";
+    return 128 + e.signal();
   } catch (const NoMatchError& e) {
     std::cerr << tool << ": no match: " << e.what() << "\n";
     return kExitNoMatch;

@@ -1,4 +1,5 @@
 #include "gx/cmp/figures.hpp"
+#include "gx/interrupt.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -154,7 +155,7 @@ class Writer {
     }
     const std::string log = dir_ + "/" + rec.name + ".log";
     const std::string cmd = "cd '" + dir_ + "' && " + opt_.gnuplot + " " + gp + " > '" + rec.name + ".log' 2>&1";
-    const int rc = std::system(cmd.c_str());
+    const int rc = run_shell(cmd);  // Ctrl-C / SIGTERM reach compare while gnuplot runs
     struct stat st {};
     const bool png_ok = !term_.png.empty() && ::stat((dir_ + "/" + rec.name + ".png").c_str(), &st) == 0 && st.st_size > 0;
     const bool pdf_ok = !term_.pdf.empty() && ::stat((dir_ + "/" + rec.name + ".pdf").c_str(), &st) == 0 && st.st_size > 0;
