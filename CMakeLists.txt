@@ -12,6 +12,17 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 # x86-64-v2 at most: CI machines vary.
 set(GX_ARCH_FLAGS "-march=x86-64-v2" CACHE STRING "Architecture flags")
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG ${GX_ARCH_FLAGS}")
+# The SSE4.1 kernels need the architecture flags in every build type, sanitised ones included.
+if(NOT CMAKE_BUILD_TYPE STREQUAL "Release")
+  separate_arguments(_gx_arch UNIX_COMMAND "${GX_ARCH_FLAGS}")
+  add_compile_options(${_gx_arch})
+endif()
+# ASan + UBSan build of everything (tools/sanitize.sh runs the whole suite under it).
+option(GX_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(GX_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 option(GX_BUILD_TESTS "Build tests" ON)
 option(GX_BUILD_BENCH "Build benchmarks" ON)

@@ -107,20 +107,6 @@ nlohmann::json summarise(const gx::Packing& p, const gx::ana::OrderResult& r, co
   return j;
 }
 
-// Region bits as a name: core, CW, BW, top, or a '+'-joined combination (CW+BW).
-std::string region_name(int32_t bits) {
-  if (bits == gx::ana::kRegionCore) return "core";
-  std::string s;
-  auto add = [&](int32_t bit, const char* name) {
-    if (bits & bit) s += (s.empty() ? "" : "+") + std::string(name);
-  };
-  add(gx::ana::kRegionCW, "CW");
-  add(gx::ana::kRegionBW, "BW");
-  add(gx::ana::kRegionTop, "top");
-  return s;
-}
-
-
 }  // namespace
 
 int main(int argc, char** argv) {

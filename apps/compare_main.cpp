@@ -53,6 +53,9 @@ std::string at() {
 class TempDir {
  public:
   explicit TempDir(const fs::path& final_dir) : final_(final_dir) {
+    // "out/" names the folder out: without the trailing separators its name is not empty.
+    while (!final_.has_filename() && final_.has_parent_path() && final_ != final_.root_path())
+      final_ = final_.parent_path();
     fs::path parent = final_.parent_path();
     if (parent.empty()) parent = ".";
     if (!fs::is_directory(parent)) throw gx::UsageError("output folder's parent does not exist: " + parent.string());

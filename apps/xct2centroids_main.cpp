@@ -202,25 +202,45 @@ int main(int argc, char** argv) {
           if (it == t.parameters.end()) throw gx::InputError(f, "not a --slab result (missing " + k + ")");
           return it->second;
         };
+        // Every value is checked: a damaged part is bad input naming the file and the key.
+        auto number = [&](const std::string& k, double lo, double hi) {
+          const std::string text = need(k);
+          char* end = nullptr;
+          const double v = std::strtod(text.c_str(), &end);
+          if (end == text.c_str() || *end != '\0' || !(v >= lo && v <= hi))
+            throw gx::InputError(f, "parameter " + k + " = '" + text + "' is not a number in [" + num(lo) + ", " + num(hi) + "]");
+          return v;
+        };
+        auto field = [&](const char* name) -> const std::vector<double>& {
+          auto it = p.fields.find(name);
+          if (it == p.fields.end()) throw gx::InputError(f, std::string("not a --slab result (missing field ") + name + ")");
+          return it->second;
+        };
         fits.push_back(container_from_params(t.parameters, f));
+        constexpr double kMaxDim = 1 << 20;
         SlabRange r;
-        r.core_begin = std::stoi(need("seg.slab.core_begin"));
-        r.core_end = std::stoi(need("seg.slab.core_end"));
+        r.core_begin = int(number("seg.slab.core_begin", 0, kMaxDim));
+        r.core_end = int(number("seg.slab.core_end", r.core_begin, kMaxDim));
         ranges.push_back(r);
-        nx = std::stoi(need("seg.volume.nx"));
-        ny = std::stoi(need("seg.volume.ny"));
-        nz = std::stoi(need("seg.volume.nz"));
-        vs_mm = std::stod(need("seg.voxel_size_mm"));
+        nx = int(number("seg.volume.nx", 1, kMaxDim));
+        ny = int(number("seg.volume.ny", 1, kMaxDim));
+        nz = int(number("seg.volume.nz", 1, kMaxDim));
+        vs_mm = number("seg.voxel_size_mm", 1e-12, 1e12);
         voxel_units = need("seg.unit") == "voxel";
-        dsum += std::stod(need("seg.diameter_vox"));
+        dsum += number("seg.diameter_vox", 1e-6, kMaxDim);
+        auto vs_it = p.observables.find("voxel_size");
+        if (vs_it == p.observables.end() || !(vs_it->second > 0))
+          throw gx::InputError(f, "not a --slab result (missing or bad observable voxel_size)");
+        const auto &xv = field("x_vox"), &yv = field("y_vox"), &zv = field("z_vox");
+        const auto &qv = field("fit_quality"), &rv = field("fit_rms"), &sv = field("fit_sigma_vox");
         std::vector<Bead> bs;
         for (std::size_t i = 0; i < p.size(); ++i) {
           Bead b;
-          b.fit.centre = gx::Vec3(p.fields.at("x_vox")[i], p.fields.at("y_vox")[i], p.fields.at("z_vox")[i]);
-          b.fit.radius = p.radius[i] / p.observables.at("voxel_size");
-          b.fit.quality = p.fields.at("fit_quality")[i];
-          b.fit.rms = p.fields.at("fit_rms")[i];
-          b.fit.sigma = p.fields.at("fit_sigma_vox")[i];
+          b.fit.centre = gx::Vec3(xv[i], yv[i], zv[i]);
+          b.fit.radius = p.radius[i] / vs_it->second;
+          b.fit.quality = qv[i];
+          b.fit.rms = rv[i];
+          b.fit.sigma = sv[i];
           bs.push_back(b);
         }
         slabs.push_back(bs);

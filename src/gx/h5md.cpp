@@ -488,6 +488,7 @@ class Reader {
     struct stat st;
     if (::stat(path.c_str(), &st) != 0) bad(std::string("cannot open: ") + std::strerror(errno));
     if (S_ISDIR(st.st_mode)) bad("is a directory, not an HDF5 file");
+    if (::access(path.c_str(), R_OK) != 0) bad(std::string("cannot read: ") + std::strerror(errno));
     htri_t is = H5Fis_hdf5(path.c_str());
     if (is <= 0) bad("not an HDF5 file");
     hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);

@@ -92,6 +92,7 @@ struct Packing {
   Container container;
   std::string length_unit = "m";  // unit of the source data before conversion to metres
   Provenance provenance;
+  std::string source;  // the file this frame was read from (set by read_any; names it in messages)
 
   // Per-particle results and per-frame scalars attached by the analysis (names as in docs/formats.md:
   // q4 q6 w4 w6 s6 f6 gt phi_voronoi ...; class and region are integers).

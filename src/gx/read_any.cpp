@@ -47,9 +47,8 @@ Format from_content(const std::string& path) {
   return Format::unknown;
 }
 
-}  // namespace
-
-Trajectory read_any(const std::string& path, const ReadOptions& options) {
+// The dispatch; read_any adds what every format shares.
+Trajectory read_one(const std::string& path, const ReadOptions& options) {
   Format f = from_extension(path);
   if (f == Format::unknown) {
     std::error_code ec;
@@ -78,6 +77,14 @@ Trajectory read_any(const std::string& path, const ReadOptions& options) {
   throw InputError(path, "unknown format: expected .h5, .xyz, .dump/.lammpstrj/.liggghts or .csv (or such content)");
 }
 
+}  // namespace
+
+Trajectory read_any(const std::string& path, const ReadOptions& options) {
+  Trajectory t = read_one(path, options);
+  for (Packing& p : t.frames) p.source = path;
+  return t;
+}
+
 Trajectory read_any(const std::vector<std::string>& paths, const ReadOptions& options) {
   if (paths.empty()) throw UsageError("no input file given");
   if (paths.size() == 1) return read_any(paths.front(), options);
@@ -85,7 +92,10 @@ Trajectory read_any(const std::vector<std::string>& paths, const ReadOptions& op
     if (from_extension(p) != Format::dump && from_content(p) != Format::dump)
       throw InputError(p, "several inputs must all be LAMMPS/LIGGGHTS dumps (one trajectory, one file per step); "
                           "other formats take one file");
-  return read_lammps_dump_files(paths, options, paths.front() + " (and " + std::to_string(paths.size() - 1) + " more)");
+  const std::string source = paths.front() + " (and " + std::to_string(paths.size() - 1) + " more)";
+  Trajectory t = read_lammps_dump_files(paths, options, source);
+  for (Packing& p : t.frames) p.source = source;
+  return t;
 }
 
 }  // namespace gx

@@ -221,6 +221,12 @@ void validate_trajectory(const Trajectory& trajectory, const std::string& source
         fail(source, where,
              "ids differ from frame 0 (row " + std::to_string(i) + ": id " + std::to_string(p.id[i]) +
                  ", frame 0 has id " + std::to_string(first.id[i]) + ")");
+    // A packing's radii are those of its particles, the same in every frame (the .h5 stores them
+    // once): a file whose radii change is bad input here, not a failure of the writer later.
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.radius[i] != first.radius[i])
+        fail(source, where,
+             "the radius of id " + std::to_string(p.id[i]) + " differs from frame 0 (radii must not change between frames)");
   }
 }
 

@@ -26,4 +26,8 @@ done
 grep -q "time (step)" list/report.md || fail "the crossing table's time column is not in steps"
 /usr/bin/python3 -c "
 import json; r = json.load(open('list/report.json')); assert r['time_axis'] == 'step', r['time_axis']"
+# -o with a trailing slash (as compare's own --help example writes it), new and existing folder.
+"$BIN/compare" --exp exp.h5 --sim 'dump.vib.*' -o slash/ --no-figures --bootstrap 0 -q > /dev/null 2>&1 || fail "-o slash/ (new)"
+"$BIN/compare" --exp exp.h5 --sim 'dump.vib.*' -o slash/ --no-figures --bootstrap 0 -q > /dev/null 2>&1 || fail "-o slash/ (existing)"
+[ -s slash/report.json ] && [ -z "$(ls -d slash.* 2> /dev/null)" ] || fail "-o slash/: $(ls)"
 echo "compare_dump_steps: dumps without times are matched in steps, as a list and as a pattern"

@@ -59,7 +59,7 @@ void reject_coincident(const NeighbourList& nl, const std::vector<int32_t>& orde
     const auto id = [&](std::size_t k) { return std::to_string(p.id.size() == p.size() ? p.id[k] : int64_t(k)); };
     list += (list.empty() ? "" : ", ") + id(pairs[q].first) + " and " + id(pairs[q].second);
   }
-  throw InputError(p.provenance.input_path, "coincident particles (distance 0, no bond direction): ids " + list +
+  throw InputError(p.source.empty() ? p.provenance.input_path : p.source, "coincident particles (distance 0, no bond direction): ids " + list +
                                                 (pairs.size() > 10 ? " (" + std::to_string(pairs.size()) + " pairs in all)" : ""));
 }
 
@@ -75,7 +75,8 @@ struct F6Sum {
 
 void OrderAnalysis::compute(const Packing& p) {
   const std::size_t n = p.size();
-  const std::string file = p.provenance.input_path;
+  // The file read names the input in messages; provenance names the file that one was made from.
+  const std::string file = p.source.empty() ? p.provenance.input_path : p.source;
   if (p.radius.size() != n) throw InputError(file, "radius count differs from the particle count");
   if (!p.flags.empty() && p.flags.size() != n) throw InputError(file, "flag count differs from the particle count");
   if (p.has_velocity() && p.velocity.size() != n) throw InputError(file, "velocity count differs from the particle count");

@@ -112,21 +112,34 @@ ContainerFit container_from_params(const std::map<std::string, std::string>& p, 
     if (it == p.end()) throw InputError(file, "missing parameter " + k + " (not written by xct2centroids --slab?)");
     return it->second;
   };
+  // Each number checked: a damaged part is bad input naming the key, never std::stod's message.
+  auto numbers = [&](const std::string& k, int count) {
+    const std::string text = get(k);
+    std::istringstream in(text);
+    std::vector<double> v(count);
+    for (double& x : v)
+      if (!(in >> x) || !std::isfinite(x)) throw InputError(file, "parameter " + k + " = '" + text + "' is not " +
+                                                                     std::to_string(count) + " finite number(s)");
+    std::string rest;
+    if (in >> rest) throw InputError(file, "parameter " + k + " = '" + text + "' has extra text");
+    return v;
+  };
   ContainerFit c;
   c.wall_found = get("seg.container.wall_found") == "1";
   c.plate_found = get("seg.container.plate_found") == "1";
   c.from_beads = get("seg.container.from_beads") == "1";
-  std::istringstream a(get("seg.container.axis_point_vox")), d(get("seg.container.axis_dir_vox")), f(get("seg.container.fov_vox"));
-  a >> c.axis_point.x() >> c.axis_point.y() >> c.axis_point.z();
-  d >> c.axis_dir.x() >> c.axis_dir.y() >> c.axis_dir.z();
-  f >> c.fov_x >> c.fov_y >> c.fov_r;
-  c.r_inner = std::stod(get("seg.container.r_inner_vox"));
-  c.r_outer = std::stod(get("seg.container.r_outer_vox"));
-  c.s_plate = std::stod(get("seg.container.s_plate_vox"));
+  const auto a = numbers("seg.container.axis_point_vox", 3), d = numbers("seg.container.axis_dir_vox", 3),
+             f = numbers("seg.container.fov_vox", 3);
+  c.axis_point = Vec3(a[0], a[1], a[2]);
+  c.axis_dir = Vec3(d[0], d[1], d[2]);
+  c.fov_x = f[0], c.fov_y = f[1], c.fov_r = f[2];
+  c.r_inner = numbers("seg.container.r_inner_vox", 1)[0];
+  c.r_outer = numbers("seg.container.r_outer_vox", 1)[0];
+  c.s_plate = numbers("seg.container.s_plate_vox", 1)[0];
   c.fov_found = get("seg.container.fov_found") == "1";
-  c.wall_rays = std::stoi(get("seg.container.wall_rays"));
-  c.wall_rms = std::stod(get("seg.container.wall_rms_vox"));
-  c.threshold = std::stod(get("seg.threshold"));
+  c.wall_rays = static_cast<int>(numbers("seg.container.wall_rays", 1)[0]);
+  c.wall_rms = numbers("seg.container.wall_rms_vox", 1)[0];
+  c.threshold = numbers("seg.threshold", 1)[0];
   if (!(c.axis_dir.norm() > 0)) throw InputError(file, "bad container axis");
   return c;
 }

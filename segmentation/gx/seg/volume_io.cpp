@@ -1,5 +1,7 @@
 #include "gx/seg/volume_io.hpp"
 
+#include <unistd.h>
+
 #include <itkImageIOBase.h>
 #include <itkMetaImageIO.h>
 #include <itkNrrdImageIO.h>
@@ -384,6 +386,15 @@ VolumeInfo itk_info(itk::ImageIOBase* io, const std::string& path) {
     throw InputError(path, "multi-component (RGB/vector) image; a grey-value volume is needed");
   if (nd < 3) throw InputError(path, "2D image; a 3D volume is needed");
   if (nd > 3 && io->GetDimensions(3) > 1) throw InputError(path, std::to_string(nd) + "D image; a 3D volume is needed");
+  // Sizes from the header, checked before they size anything ("DimSize -4" reached ITK as 2^64 - 4).
+  for (unsigned d = 0; d < 3; ++d) {
+    const auto n = static_cast<unsigned long long>(io->GetDimensions(d));
+    if (n < 1 || n > (1ull << 20))
+      throw InputError(path, "dimension " + std::to_string(d) + " of the header is " +
+                                 std::to_string(n >= (1ull << 31) ? static_cast<long long>(static_cast<int>(n))
+                                                                  : static_cast<long long>(n)) +
+                                 ", not in [1, 1048576]");
+  }
   v.nx = int(io->GetDimensions(0));
   v.ny = int(io->GetDimensions(1));
   v.nz = int(io->GetDimensions(2));
@@ -417,6 +428,15 @@ VolumeInfo itk_info(itk::ImageIOBase* io, const std::string& path) {
         data_file = f;
         if (key == 0) break;  // MetaImage: the data follow this line
       }
+    }
+    // A separate data file must be a readable regular file ("ElementDataFile = /etc" read as
+    // zeros and was reported as a constant volume).
+    if (!data_file.empty() && lower(data_file) != "local") {
+      const fs::path df = fs::path(data_file).is_absolute() ? fs::path(data_file) : fs::path(path).parent_path() / data_file;
+      std::error_code ec;
+      if (!fs::is_regular_file(df, ec))
+        throw InputError(path, "its data file " + df.string() + (fs::exists(df, ec) ? " is not a regular file" : " does not exist"));
+      if (::access(df.c_str(), R_OK) != 0) throw InputError(path, "its data file " + df.string() + " cannot be read");
     }
     if (!compressed) {
       std::string df = path;

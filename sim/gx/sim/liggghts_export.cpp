@@ -142,7 +142,7 @@ void write_liggghts_deck(const std::string& dir, const Config& config, const Run
      << "  To start both engines from the same state use `demsim run --initial dump.initial` after this deck's settling.\n"
      << "- the bottom plate is a mesh (fix move/mesh wiggle: A sin(2 pi t/T)); dumps every " << s.output_every
      << " periods are at phase 0 because the wiggle starts at a period boundary.\n"
-     << "Import: gx-convert dump.vib.* sim.h5 (LAMMPS dump reader of gx::io).\n";
+     << "Import: gx-convert dump.vib.* -o sim.h5 (LAMMPS dump reader of gx::io).\n";
   write_text((fs::path(dir) / "README.demsim").string(), rd.str());
 }
 
