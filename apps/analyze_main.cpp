@@ -13,6 +13,7 @@
 #include <map>
 #include <omp.h>
 #include <string>
+#include <vector>
 
 #include "gx/atomic_file.hpp"
 #include "gx/cli_main.hpp"
@@ -113,12 +114,14 @@ int main(int argc, char** argv) {
   gx::reuse_freed_memory();  // metric phases reuse pages (cli_main.hpp)
   return gx::run_main("analyze", [&]() -> int {
     CLI::App app{"analyze: the seed paper's order metrics for any packing file (granxtal " + std::string(gx::version()) + ")"};
-    std::string input, out_h5, csv, json_path, frame_spec, unit = "m", gt_ensemble = "self";
+    std::vector<std::string> inputs;
+    std::string out_h5, csv, json_path, frame_spec, unit = "m", gt_ensemble = "self";
     double radius = 0, cyl_radius = 0;
     gx::ana::OrderOptions opt;
     bool no_voronoi = false, timing = false;
     gx::CommonOptions common;
-    app.add_option("INPUT", input, "packing file: .h5 (exp/sim), .xyz, LAMMPS/LIGGGHTS dump, .csv")->required();
+    app.add_option("INPUT", inputs, "packing file: .h5 (exp/sim), .xyz, LAMMPS/LIGGGHTS dump, .csv; or the dump "
+                   "files of one run (a quoted pattern 'dump.*' or the shell's list)")->required();
     app.add_option("-o,--output", out_h5, "write the frames with all per-particle metrics to this .h5");
     app.add_option("--csv", csv, "per-particle CSV: id,x,y,z,r[,vx,vy,vz][,flags], then the metrics under their .h5 names "
                    "(q4 q6 w4 w6 s6 f6 gt phi_voronoi ... class fig6_class region); lengths in --unit");
@@ -136,7 +139,9 @@ int main(int argc, char** argv) {
     gx::add_common_options(app, "analyze", common, true, "analyze exp.h5 --json summary.json --csv metrics.csv");
     app.add_flag("--timing", timing, "print wall-clock seconds of reading, metrics and Voronoi on stderr");
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
-    gx::check_outputs({{input}, {out_h5, csv, json_path}, {}});
+    gx::check_outputs({inputs, {out_h5, csv, json_path}, {}});
+    const std::string input = inputs.size() == 1 ? inputs.front()
+                                                 : inputs.front() + " (and " + std::to_string(inputs.size() - 1) + " more)";
     if (common.threads > 0) omp_set_num_threads(common.threads);
     const bool quiet = common.quiet;
     opt.gt_include_self = gt_ensemble == "self";
@@ -147,7 +152,7 @@ int main(int argc, char** argv) {
     ro.default_radius = radius;
     ro.cylinder_radius = cyl_radius;
     double t0 = omp_get_wtime();
-    gx::Trajectory traj = gx::read_any(input, ro);
+    gx::Trajectory traj = gx::read_any(inputs, ro);
     double t_read = omp_get_wtime() - t0, t_metrics = 0, t_voronoi = 0;
     if (traj.frames.empty()) throw gx::InputError(input, "no frames");
 

@@ -20,7 +20,7 @@ echo "== 1/3 xct2centroids: sample_data/xct_scan.tif -> $out/exp.h5" >&2
 echo "== 2/3 demsim: vibrated packing like the experiment -> $out/sim.h5" >&2
 "$bin/demsim" run --like "$out/exp.h5" \
   --set material.stiffness_scale=0.001 --set vibration.amplitude=0.00046 \
-  --set vibration.periods=100 --set output.every_periods=4 --set seed=12 --set threads=1 \
+  --set vibration.periods=100 --set output.every_periods=4 --set seed=12 --threads 1 \
   -o "$out/sim.h5"
 
 echo "== 3/3 compare: exp.h5 vs sim.h5 at equal F6 -> $out/compare/" >&2

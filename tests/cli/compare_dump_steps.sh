@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# compare on a trajectory of LAMMPS dumps without ITEM: TIME (one file per step), given as users type
-# it: the shell's expansion of an unquoted pattern, and the quoted pattern itself. Both read the
+# compare (and analyze, gx-convert) on a trajectory of LAMMPS dumps without ITEM: TIME (one file per
+# step), given as users type it: the shell's expansion of an unquoted pattern, and the quoted pattern. Both read the
 # same 4 frames and give the same match; the report and the summary speak of steps, never of
 # seconds ("t = ... s"), and there is no period count (steps are not time).
 # Args: $1 bin dir, $2 test-data dir, $3 scratch dir.
@@ -26,6 +26,18 @@ done
 grep -q "time (step)" list/report.md || fail "the crossing table's time column is not in steps"
 /usr/bin/python3 -c "
 import json; r = json.load(open('list/report.json')); assert r['time_axis'] == 'step', r['time_axis']"
+# analyze and gx-convert take the same list and the same pattern.
+"$BIN/analyze" dump.vib.* --frame all --json list.json -q || fail "analyze on the list"
+"$BIN/analyze" 'dump.vib.*' --frame all --json pattern.json -q || fail "analyze on the pattern"
+/usr/bin/python3 -c "
+import json; a, b = json.load(open('list.json')), json.load(open('pattern.json'))
+assert len(a['frames']) == len(b['frames']) == 4 and a['frames'] == b['frames'], (len(a['frames']), len(b['frames']))" ||
+  fail "analyze: list and pattern differ"
+"$BIN/gx-convert" dump.vib.* -o list.h5 -q && "$BIN/gx-convert" 'dump.vib.*' -o pattern.h5 -q || fail "gx-convert list/pattern"
+/usr/bin/python3 -c "
+import h5py, numpy as np
+a, b = (h5py.File(f, 'r')['particles/all/position/value'][...] for f in ('list.h5', 'pattern.h5'))
+assert a.shape[0] == 4 and np.array_equal(a, b)" || fail "gx-convert: list and pattern differ"
 # -o with a trailing slash (as compare's own --help example writes it), new and existing folder.
 "$BIN/compare" --exp exp.h5 --sim 'dump.vib.*' -o slash/ --no-figures --bootstrap 0 -q > /dev/null 2>&1 || fail "-o slash/ (new)"
 "$BIN/compare" --exp exp.h5 --sim 'dump.vib.*' -o slash/ --no-figures --bootstrap 0 -q > /dev/null 2>&1 || fail "-o slash/ (existing)"
