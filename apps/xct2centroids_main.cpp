@@ -327,12 +327,21 @@ int main(int argc, char** argv) {
     ContainerFit cf;
     double dvox = 0;
     int seeds = 0;
+    // The pipeline's InputErrors do not know the file: name the scan.
+    auto segment = [&](SegPipeline& pipe, const Volume& v) {
+      try {
+        pipe.compute(v);
+      } catch (const gx::InputError& e) {
+        if (!e.file().empty()) throw;
+        throw gx::InputError(scan, e.problem());
+      }
+    };
     if (n_slabs == 1) {
       ReadVolumeOptions ro;
       ro.bytes_per_voxel_budget = bpv;
       Volume v = read_volume(scan, ro);
       SegPipeline pipe(sp);
-      pipe.compute(v);
+      segment(pipe, v);
       beads = pipe.beads();
       cf = pipe.container();
       dvox = pipe.diameter_vox();
@@ -363,7 +372,7 @@ int main(int argc, char** argv) {
         ro.bytes_per_voxel_budget = bpv;
         Volume v = read_volume(scan, ro);
         SegPipeline pipe(sp);
-        pipe.compute(v);
+        segment(pipe, v);
         if (d_est <= 0) d_est = pipe.diameter_vox();
         dsum += pipe.diameter_vox();
         ++done;

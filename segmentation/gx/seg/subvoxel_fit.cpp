@@ -1,5 +1,7 @@
 #include "gx/seg/subvoxel_fit.hpp"
 
+#include "gx/errors.hpp"
+
 #include <Eigen/Dense>
 #ifdef __SSE2__
 #include <immintrin.h>
@@ -361,6 +363,14 @@ std::vector<SphereFit> SphereFitter::compute(const Volume& v, const FitDomain& d
                                              const std::vector<char>* active) const {
   const int n = int(cur.size());
   if (active && int(active->size()) != n) throw std::invalid_argument("SphereFitter::compute: active mask size");
+  // The profile tables below are sized from the radii: a start that no bead of this volume can have
+  // (a damaged scan's distance map) is bad input, before anything is allocated from it.
+  const double dmax = std::max({v.nx, v.ny, v.nz, 1});
+  for (const SphereFit& f : cur)
+    if (!(f.radius > 0 && f.radius <= dmax) || !f.centre.allFinite())
+      throw InputError("", "a bead start of radius " + std::to_string(f.radius) + " voxels does not fit a " +
+                               std::to_string(v.nx) + "x" + std::to_string(v.ny) + "x" + std::to_string(v.nz) +
+                               " volume (damaged scan?)");
   double rmax = 1;
   for (auto& f : cur) rmax = std::max(rmax, f.radius);
   for (auto& f : cur) f.change = 0;
