@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Fuzzes every reader with libFuzzer (clang 14 from Debian, ASan + UBSan): dump, xyz, csv, h5, TOML
-# protocol, checkpoint, TIFF, MHA, NRRD. Usage: tools/fuzz.sh [SECONDS_PER_TARGET] [TARGET ...]
+# Fuzzes the readers with libFuzzer (clang 14 from Debian, ASan + UBSan): dump, xyz, csv, h5, TOML
+# protocol, checkpoint (the volume readers need ITK, whose Debian headers accept GCC only).
+# Usage: tools/fuzz.sh [SECONDS_PER_TARGET] [TARGET ...]
 # (default 60 s, every target). Starts from tests/fuzz/corpus/TARGET (kept as it is; new inputs go
 # to ${GX_FUZZ_DIR:-build-fuzz}/corpus/TARGET), prints one line per target (runs, executions per
 # second, corpus size, findings) and exits 1 when any target found a crash, leak-free sanitizer
@@ -20,11 +21,12 @@ if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+mkdir -p "$build"
 CC=clang CXX=clang++ cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGX_FUZZ=ON \
-  -DGX_BUILD_TESTS=OFF -DGX_BUILD_BENCH=OFF > "$build.cmake.log"
+  -DGX_BUILD_TESTS=OFF -DGX_BUILD_BENCH=OFF -DGX_WITH_SEGMENTATION=OFF > "$build/cmake.log"
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(dump xyz csv h5 toml checkpoint volume_tif volume_mha volume_nrrd)
-cmake --build "$build" -j2 --target $(printf 'fuzz_%s ' "${targets[@]}") > "$build.build.log"
+[ ${#targets[@]} -gt 0 ] || targets=(dump xyz csv h5 toml checkpoint)
+cmake --build "$build" -j2 --target $(printf 'fuzz_%s ' "${targets[@]}") > "$build/build.log"
 export ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 found=0
 printf '%-12s %8s %10s %8s %s\n' target runs exec/s corpus findings

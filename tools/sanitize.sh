@@ -7,7 +7,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${GX_SANITIZE_DIR:-$here/build-asan}
 "$here/tools/install_deps.sh"
-cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGX_SANITIZE=ON
+cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGX_SANITIZE=ON -DGX_BUILD_BENCH=ON
 cmake --build "$build" -j2
 # Leak checking is off: HDF5 and libgomp keep global state until exit (not a defect of ours).
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:halt_on_error=1:abort_on_error=0}

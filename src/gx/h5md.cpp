@@ -383,6 +383,33 @@ void dataset_write_row(hid_t dset, hsize_t t, hid_t mem_type, const void* data, 
   ckerr(H5Dwrite(dset, mem_type, mspace, fspace, H5P_DEFAULT, data), "cannot write " + name);
 }
 
+// An unfiltered dataset whose stored bytes are fewer than its shape needs is damaged: libhdf5 1.10
+// then copies past its chunk buffer (found by tests/fuzz/fuzz_h5: a chunk of 308 bytes for 312)
+// and returns whatever lies beyond. Refused before the read.
+void check_stored_size(hid_t dset, const std::vector<hsize_t>& dims, const std::string& name) {
+  Handle dcpl(H5Dget_create_plist(dset), H5Pclose);
+  Handle type(H5Dget_type(dset), H5Tclose);
+  if (!dcpl.valid() || !type.valid() || H5Pget_nfilters(dcpl) != 0 || H5Tis_variable_str(type) > 0) return;
+  const hsize_t elem = H5Tget_size(type);
+  const hsize_t stored = H5Dget_storage_size(dset);
+  hsize_t need = elem;
+  for (hsize_t d : dims) need *= d;
+  if (H5Pget_layout(dcpl) == H5D_CHUNKED) {
+    // Chunks not written yet (a kill during an append) are legitimate; a chunk shorter than its
+    // shape is not: unfiltered chunks all hold chunk-size bytes.
+    std::vector<hsize_t> chunk(dims.size() ? dims.size() : 1);
+    const int rank = H5Pget_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+    hsize_t chunk_bytes = elem;
+    for (int i = 0; i < rank; ++i) chunk_bytes *= chunk[i];
+    if (rank > 0 && chunk_bytes > 0 && stored % chunk_bytes != 0)
+      throw H5Fail(name + ": " + std::to_string(stored) + " bytes stored, not a whole number of " +
+                   std::to_string(chunk_bytes) + "-byte chunks (damaged file)");
+  } else if (stored != 0 && stored < need) {
+    throw H5Fail(name + ": " + std::to_string(stored) + " bytes stored for a shape that needs " + std::to_string(need) +
+                 " (damaged file)");
+  }
+}
+
 // Reads rows [t0, t1) (all of a dataset when it has no time axis: pass t0 = t1 = SIZE_MAX).
 template <class T>
 std::vector<T> dataset_read(hid_t dset, hid_t mem_type, const std::string& name, std::size_t t0 = SIZE_MAX,
@@ -398,6 +425,7 @@ std::vector<T> dataset_read(hid_t dset, hid_t mem_type, const std::string& name,
   for (hsize_t c : count) total *= static_cast<std::size_t>(c);
   std::vector<T> out(total);
   if (total == 0) return out;
+  check_stored_size(dset, dims, name);
   Handle fspace(ckid(H5Dget_space(dset), "H5Dget_space"), H5Sclose);
   if (!dims.empty())
     ckerr(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr), "select");

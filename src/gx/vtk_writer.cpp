@@ -136,10 +136,15 @@ void write_vtp_to(text::TextOut& out, const Packing& p) {
     float64_array(out, "velocity", 3, 3 * n, [&](std::size_t k) { return p.velocity[k / 3][static_cast<int>(k % 3)]; });
   if (!p.flags.empty())
     data_array(out, "UInt32", "flags", 1, n, [&](std::size_t i) { return std::to_string(p.flags[i]); });
-  for (const auto& [name, v] : p.fields)
-    float64_array(out, name, 1, n, [&](std::size_t i) { return v[i]; });
-  for (const auto& [name, v] : p.int_fields)
-    data_array(out, "Int32", name, 1, n, [&](std::size_t i) { return std::to_string(v[i]); });
+  // (Named copies of the references: C++17 lambdas may not capture structured bindings.)
+  for (const auto& kv : p.fields) {
+    const std::vector<double>& v = kv.second;
+    float64_array(out, kv.first, 1, n, [&](std::size_t i) { return v[i]; });
+  }
+  for (const auto& kv : p.int_fields) {
+    const std::vector<int32_t>& v = kv.second;
+    data_array(out, "Int32", kv.first, 1, n, [&](std::size_t i) { return std::to_string(v[i]); });
+  }
   out << "      </PointData>\n      <Points>\n";
   float64_array(out, "Points", 3, 3 * n, [&](std::size_t k) { return p.position[k / 3][static_cast<int>(k % 3)]; });
   out << "      </Points>\n      <Verts>\n";
