@@ -88,6 +88,10 @@ def blocks(path):
         if info == "sh":
             prev = MARKER.match(lines[i - 1]) if i > 0 else None
             marker = {"skip": None, "replace": [], "expect": 0}
+            if i == 0 and path.name == "README.md" and path.parent == REPO:
+                # The README must start with its two commands, so no marker can stand above them:
+                # they are CI itself (install Debian packages and build what this test runs).
+                marker["skip"] = "the README's own two commands: CI runs them"
             try:
                 marker = parse_marker(prev.group(1)) if prev else marker
             except DocError as e:
