@@ -23,13 +23,21 @@ if(GX_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
-# libFuzzer targets of every reader (tests/fuzz; tools/fuzz.sh): clang, ASan + UBSan everywhere.
-option(GX_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+# Fuzz targets of every reader (tests/fuzz; tools/fuzz.sh), ASan + UBSan everywhere. Two engines:
+# libFuzzer (clang) for the readers of gx::io and gx::sim, AFL++ (afl-g++, GCC) for the volume
+# readers of gx::seg, because Debian 12's ITK headers refuse every compiler but GCC.
+option(GX_FUZZ "Build the fuzz targets (libFuzzer with clang, or AFL++ with GX_FUZZ_ENGINE=afl)" OFF)
+set(GX_FUZZ_ENGINE "libfuzzer" CACHE STRING "Fuzz engine: libfuzzer (clang) or afl (afl-g++)")
 if(GX_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "GX_FUZZ needs clang: configure with CC=clang CXX=clang++ (tools/fuzz.sh does)")
+  if(GX_FUZZ_ENGINE STREQUAL "libfuzzer")
+    if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+      message(FATAL_ERROR "GX_FUZZ needs clang: configure with CC=clang CXX=clang++ (tools/fuzz.sh does)")
+    endif()
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  elseif(NOT GX_FUZZ_ENGINE STREQUAL "afl")
+    message(FATAL_ERROR "GX_FUZZ_ENGINE must be libfuzzer or afl, not ${GX_FUZZ_ENGINE}")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -39,6 +47,7 @@ option(GX_WITH_SEGMENTATION "Build the ITK segmentation front-end" ON)
 
 find_package(OpenMP REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)  # header-only parts: Boost.Math (normal quantiles of the intervals)
 find_package(HDF5 REQUIRED COMPONENTS C)  # the C API only: the C++ library's exit-time H5close crashed after a failed close
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)

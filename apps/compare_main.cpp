@@ -1,8 +1,8 @@
 // compare: an XCT packing and a DEM trajectory side by side at the same overall order F6.
 //   compare --exp EXP --sim SIM -o OUT [--pick first|nearest|all] [--match-region none|cw|bw|core]
-//           [--allow-outside] [--bootstrap B] [--palette default|paper|cb] [--no-figures]
+//           [--stage vibrating|relaxed|any] [--vibration-start STEP|TIMEs] [--allow-outside] [--bootstrap B] [--palette default|paper|cb] [--no-figures]
 //           [--threads N] [--seed S] [--units-d] [--frequency HZ] [--length-unit U]
-// Exit codes: 0 ok, 2 usage, 3 bad input, 4 no match (F6_exp outside the trajectory's range).
+// Exit codes: 0 ok, 2 usage, 3 bad input, 4 no match (F6_exp not crossed in the chosen stage).
 // OUT is written atomically as a whole: everything goes into a temporary folder beside OUT, which
 // is renamed onto OUT at the end (an existing OUT is replaced only then); a failed run leaves OUT
 // untouched and removes the temporary folder.
@@ -93,7 +93,8 @@ int main(int argc, char** argv) {
   return gx::run_main("compare", [&]() -> int {
     CLI::App app{"Compare an XCT packing with a DEM trajectory at equal F6 (distances, figures, report)"};
     std::string exp_path, sim_path, out_dir, pick = "first", region = "none", palette = "default", length_unit = "m";
-    int bootstrap = 200, noise_splits = 10;
+    std::string stage = "vibrating", vibration_start;
+    int bootstrap = 200, noise_splits = 10, permutations = 200;
     std::vector<std::string> sim_paths;
     std::string json;
     gx::CommonOptions common;
@@ -111,8 +112,12 @@ int main(int argc, char** argv) {
     app.add_option("--json", json, "also write report.json here (- for stdout)");
     app.add_option("--pick", pick, "which crossing of F6_exp: first | nearest | all")->capture_default_str();
     app.add_option("--match-region", region, "also match by region F6: none | cw | bw | core")->capture_default_str();
-    app.add_flag("--allow-outside", allow_outside, "F6_exp outside the trajectory's range: compare with the closest frame instead of exiting 4");
+    app.add_option("--stage", stage, "frames where F6_exp is matched: vibrating | relaxed | any")->capture_default_str();
+    app.add_option("--vibration-start", vibration_start, "for trajectories without stages (dumps): the step (integer) "
+                   "or time (suffix s, e.g. 0.25s) at which the vibration starts");
+    app.add_flag("--allow-outside", allow_outside, "F6_exp not crossed in the chosen stage: compare with its closest frame instead of exiting 4");
     app.add_option("--bootstrap", bootstrap, "bootstrap replicates B for the intervals (0: none)")->capture_default_str()->check(CLI::Range(0, 100000));
+    app.add_option("--permutations", permutations, "permutations P of the tests of \"same distribution\" (0: none)")->capture_default_str()->check(CLI::Range(0, 100000));
     app.add_option("--noise-splits", noise_splits, "random half splits of the experiment for the noise floor")->capture_default_str()->check(CLI::Range(1, 10000));
     app.add_option("--palette", palette, "colours: default (viridis) | paper | cb (Okabe-Ito classes)")->capture_default_str();
     app.add_flag("--no-figures", no_figures, "write figure data and scripts but do not run gnuplot");
@@ -165,11 +170,18 @@ int main(int argc, char** argv) {
     co.match.pick = gx::cmp::parse_pick(pick);
     co.match.frequency = frequency;
     co.match_region = gx::cmp::parse_match_region(region);
+    co.stage = gx::cmp::parse_stage_choice(stage);
+    if (!vibration_start.empty()) co.vibration_start = gx::cmp::parse_vibration_start(vibration_start);
     co.allow_outside = allow_outside;
     co.units_d = units_d;
     co.timestep = timestep;
     co.bootstrap.replicates = bootstrap;
     co.bootstrap.seed = seed;
+    co.best_fit.replicates = bootstrap;
+    co.best_fit.seed = seed + 11;
+    co.permutation.permutations = permutations;
+    co.per_frame_permutations = permutations;
+    co.permutation.seed = seed + 7;
     co.noise_splits = noise_splits;
     co.energy.seed = seed + 1;
     co.energy_per_frame.seed = seed + 2;

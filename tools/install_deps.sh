@@ -3,7 +3,7 @@
 set -euo pipefail
 PKGS=(build-essential cmake pkg-config
       libinsighttoolkit5-dev libeigen3-dev
-      libhdf5-dev libssl-dev libopencv-dev libtiff-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
+      libhdf5-dev libssl-dev libboost-dev libopencv-dev libtiff-dev libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
       libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
       python3 python3-numpy python3-scipy python3-h5py python3-mdanalysis
       lammps python3-paraview)

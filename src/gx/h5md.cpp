@@ -21,6 +21,7 @@
 
 #include "gx/atomic_file.hpp"
 #include "gx/errors.hpp"
+#include "gx/h5_heap_check.hpp"
 #include "gx/version.hpp"
 
 namespace gx {
@@ -251,6 +252,15 @@ void attr_ints(hid_t obj, const std::string& name, const std::vector<int32_t>& v
 
 bool attr_exists(hid_t obj, const std::string& name) { return H5Aexists(obj, name.c_str()) > 0; }
 
+std::string file_name(hid_t obj) {
+  ssize_t n = H5Fget_name(obj, nullptr, 0);
+  if (n <= 0) throw H5Fail("H5Fget_name");
+  std::string s(static_cast<std::size_t>(n) + 1, '\0');
+  H5Fget_name(obj, &s[0], s.size());
+  s.resize(static_cast<std::size_t>(n));
+  return s;
+}
+
 std::vector<std::string> attr_read_strings(hid_t obj, const std::string& name) {
   Handle a(ckid(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "cannot open attribute " + name), H5Aclose);
   Handle ft(ckid(H5Aget_type(a), "H5Aget_type"), H5Tclose);
@@ -260,6 +270,7 @@ std::vector<std::string> attr_read_strings(hid_t obj, const std::string& name) {
   if (n < 0) throw H5Fail("attribute " + name + ": bad dataspace");
   std::vector<std::string> out;
   if (H5Tis_variable_str(ft) > 0) {
+    check_global_heaps(file_name(obj));  // libhdf5 1.10 trusts the heap's sizes (h5_heap_check.hpp)
     Handle mt(ckid(H5Tcopy(H5T_C_S1), "H5Tcopy"), H5Tclose);
     H5Tset_size(mt, H5T_VARIABLE);
     H5Tset_cset(mt, H5Tget_cset(ft));

@@ -94,7 +94,7 @@ rm -rf "$S/out"
 rc=$?
 [ $rc = 0 ] || { echo "FAIL: --allow-outside exit $rc: $(tail -n 1 "$S/stderr")"; fail=1; }
 grep -q "NO MATCH" "$S/stdout" || { echo "FAIL: outside not said plainly on stdout"; fail=1; }
-grep -q "OUTSIDE" "$S/stderr" || { echo "FAIL: outside warning missing on stderr"; fail=1; }
+grep -q "warning: NO MATCH: F6_exp" "$S/stderr" || { echo "FAIL: outside warning missing on stderr"; fail=1; }
 # Different diameters (3 %): warning, continue in units of d.
 rm -rf "$S/out"
 "$C" -o "$S/out" --exp "$S/exp_big.csv" --sim "$S/sim.h5" --length-unit 1 --no-figures --bootstrap 10 > "$S/stdout" 2> "$S/stderr"

@@ -47,6 +47,9 @@ gx::Trajectory one_frame(gx::Packing p) {
 CompareOptions fast_options() {
   CompareOptions o;
   o.bootstrap.replicates = 20;
+  o.permutation.permutations = 20;
+  o.per_frame_permutations = 20;
+  o.best_fit.replicates = 20;
   o.noise_splits = 6;
   return o;
 }

@@ -6,6 +6,8 @@
 #include <numeric>
 #include <random>
 
+#include <boost/math/distributions/normal.hpp>
+
 #include "gx/errors.hpp"
 
 namespace gx::cmp {
@@ -30,8 +32,9 @@ Interval bootstrap_interval(std::size_t na, std::size_t nb, const Statistic& f, 
   out.value = f(all_a, all_b);
   out.replicates = options.replicates;
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  out.estimate = out.value;
   if (options.replicates == 0) {
-    out.lo = out.hi = out.se = nan;
+    out.lo = out.hi = out.basic_lo = out.basic_hi = out.pct_lo = out.pct_hi = out.se = nan;
     return out;
   }
   // Draw every index set first (sequentially, one generator) so that the result is independent of
@@ -48,16 +51,61 @@ Interval bootstrap_interval(std::size_t na, std::size_t nb, const Statistic& f, 
 #pragma omp parallel for schedule(dynamic)
   for (int r = 0; r < B; ++r) reps[r] = f(ra[r], rb[r]);
   const double alpha = (1.0 - options.level) / 2.0;
-  out.lo = quantile(reps, alpha);
-  out.hi = quantile(reps, 1.0 - alpha);
+  out.pct_lo = quantile(reps, alpha);
+  out.pct_hi = quantile(reps, 1.0 - alpha);
+  const double mean = std::accumulate(reps.begin(), reps.end(), 0.0) / B;
+  const double floor = options.nonnegative ? 0.0 : -std::numeric_limits<double>::infinity();
+  out.estimate = std::max(floor, 2.0 * out.value - mean);
+  out.basic_lo = std::max(floor, 2.0 * out.value - out.pct_hi);
+  out.basic_hi = std::max(floor, 2.0 * out.value - out.pct_lo);
+  out.se = nan;
+  out.lo = out.hi = nan;
   if (B >= 2) {
-    const double mean = std::accumulate(reps.begin(), reps.end(), 0.0) / B;
     double ss = 0.0;
     for (double v : reps) ss += (v - mean) * (v - mean);
     out.se = std::sqrt(ss / (B - 1));
-  } else {
-    out.se = nan;
+    const double z = boost::math::quantile(boost::math::normal(), 0.5 + 0.5 * options.level);
+    out.lo = std::max(floor, out.estimate - z * out.se);
+    out.hi = std::max(floor, out.estimate + z * out.se);
   }
+  return out;
+}
+
+PermutationTest permutation_test(std::size_t na, std::size_t nb, const Statistic& f, const PermutationOptions& options) {
+  if (na == 0 || nb == 0) throw Error("permutation test: empty sample");
+  if (options.permutations < 0) throw UsageError("permutation test: negative number of permutations");
+  const std::size_t n = na + nb;
+  IndexList a(na), b(nb);
+  std::iota(a.begin(), a.end(), std::size_t{0});
+  std::iota(b.begin(), b.end(), na);
+  PermutationTest out;
+  out.statistic = f(a, b);
+  out.permutations = options.permutations;
+  const int P = options.permutations;
+  if (P == 0) {
+    out.p_value = out.null_q95 = out.null_mean = std::numeric_limits<double>::quiet_NaN();
+    return out;
+  }
+  std::mt19937_64 rng(options.seed);
+  std::vector<IndexList> pa(P), pb(P);
+  IndexList idx(n);
+  for (int r = 0; r < P; ++r) {
+    std::iota(idx.begin(), idx.end(), std::size_t{0});
+    for (std::size_t i = 0; i + 1 < n; ++i) {  // Fisher-Yates with an explicit draw (portable)
+      std::uniform_int_distribution<std::size_t> pick(i, n - 1);
+      std::swap(idx[i], idx[pick(rng)]);
+    }
+    pa[r].assign(idx.begin(), idx.begin() + static_cast<long>(na));
+    pb[r].assign(idx.begin() + static_cast<long>(na), idx.end());
+  }
+  std::vector<double> null(P);
+#pragma omp parallel for schedule(dynamic)
+  for (int r = 0; r < P; ++r) null[r] = f(pa[r], pb[r]);
+  // Ties count as "at least as large" (a conservative p-value for discrete statistics like KS).
+  const long above = std::count_if(null.begin(), null.end(), [&](double v) { return v >= out.statistic; });
+  out.p_value = (1.0 + static_cast<double>(above)) / (1.0 + P);
+  out.null_q95 = quantile(null, 0.95);
+  out.null_mean = std::accumulate(null.begin(), null.end(), 0.0) / P;
   return out;
 }
 

@@ -67,7 +67,208 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0) {
   return buf;
 }
 
+// A statistic on the pooled sample (A = 0..na-1, B = na..) as a two-sample statistic with B's
+// indices counted from 0 (the bootstrap resamples each side separately).
+Statistic separate(const Statistic& pooled, std::size_t na) {
+  return [pooled, na](const IndexList& a, const IndexList& b) {
+    IndexList bb(b);
+    for (auto& v : bb) v += na;
+    return pooled(a, bb);
+  };
+}
+
+Assessed assess(std::size_t na, std::size_t nb, const Statistic& pooled, const BootstrapOptions& bo,
+                const PermutationOptions& po, const Statistic* test_statistic = nullptr) {
+  Assessed a;
+  a.interval = bootstrap_interval(na, nb, separate(pooled, na), bo);
+  a.test = permutation_test(na, nb, test_statistic ? *test_statistic : pooled, po);
+  a.available = true;
+  return a;
+}
+
+template <class T>
+std::vector<T> concat(const std::vector<T>& a, const std::vector<T>& b) {
+  std::vector<T> out(a);
+  out.insert(out.end(), b.begin(), b.end());
+  return out;
+}
+
+std::vector<Point2> points_of(const std::vector<double>& w4, const std::vector<double>& q6, const IndexList& idx) {
+  std::vector<Point2> out;
+  out.reserve(idx.size());
+  for (auto i : idx) out.push_back({w4[i], q6[i]});
+  return out;
+}
+
+int class_bin(int32_t c) {
+  if (c == gx::ana::kClassHCP) return 0;
+  if (c == gx::ana::kClassFCC) return 1;
+  if (c == gx::ana::kClassSurfaceHexagon) return 2;
+  if (c == gx::ana::kClassBCC) return 3;
+  return 4;
+}
+
+std::vector<double> slice(const std::vector<double>& v, std::size_t a, std::size_t b) {
+  return std::vector<double>(v.begin() + static_cast<long>(a), v.begin() + static_cast<long>(b) + 1);
+}
+
+// Stage and periods of every frame (stages.hpp).
+StageTimeline stage_timeline(CompareResult& r, const std::vector<SideFrame>& frames, bool use_step) {
+  TimeAxis axis;
+  axis.t = r.time;
+  axis.is_step = use_step;
+  axis.timestep = r.options.timestep;
+  std::vector<int> file_stages;
+  for (const SideFrame& f : frames) {
+    axis.step.push_back(f.step);
+    file_stages.push_back(f.stage);
+  }
+  StageTimelineBuilder b(r.options.stage, r.options.vibration_start, r.frequency);
+  b.compute(axis, file_stages);
+  for (const auto& w : b.warnings()) r.warnings.push_back(w);
+  return b.result();
+}
+
+std::string frame_where(const CompareResult& r, std::size_t k) {
+  std::string s = "frame " + std::to_string(k) + " (" + stage_name(r.stages.stage[k]);
+  if (std::isfinite(r.periods[k])) s += fmt(", %.1f periods", r.periods[k]);
+  else s += ", " + r.time_text(r.time[k]);
+  return s + fmt(", F6 = %.4f)", r.F6[k]);
+}
+
+// The sentence that explains a missing match in the window (exit 4 or the report's first lines).
+std::string no_match_reason(const CompareResult& r, double target) {
+  const StageTimeline& w = r.stages;
+  const std::string stage = stage_choice_name(w.choice);
+  std::string s = fmt("F6_exp = %.4f", target);
+  if (w.empty) {
+    s += " cannot be matched in the " + stage + " stage: the simulation has no " + stage + " frames";
+  } else {
+    s += " is not reached in the " + stage + " stage" + (w.choice == StageChoice::any ? "" : " (frames " +
+         std::to_string(w.first) + "-" + std::to_string(w.last) + ")") +
+         fmt(": F6 there spans [%.4f, %.4f]", r.match.f6_min, r.match.f6_max) + "; the closest " + stage +
+         " frame is " + frame_where(r, r.match.closest_frame);
+  }
+  if (r.crossings_outside_stage > 0) {
+    const Crossing* c = nullptr;
+    for (const Crossing& x : r.match_all_frames.crossings)
+      if (!c && (!w.in_window(x.frame_before) || !w.in_window(x.frame_after))) c = &x;
+    const std::size_t k = w.in_window(c->frame_after) ? c->frame_before : c->frame_after;
+    s += "; it is crossed only outside that stage (" + std::to_string(r.crossings_outside_stage) +
+         " crossing(s), the first at " + frame_where(r, k) + "): --stage any matches there";
+  } else if (w.choice != StageChoice::any) {
+    s += "; no other stage reaches it either";
+  }
+  return s;
+}
+
 }  // namespace
+
+void CompareRun::assess_distributions(MatchedState& m, const SideFrame& E, const SideFrame& S) const {
+  const std::size_t na = E.size(), nb = S.size();
+  const BootstrapOptions& bo = options_.bootstrap;
+  PermutationOptions po = options_.permutation;
+  const std::vector<double> s6 = concat(E.s6, S.s6), w4 = concat(E.w4, S.w4), q6 = concat(E.q6, S.q6);
+  auto next = [&po]() {  // one seed per test: independent permutations
+    PermutationOptions o = po;
+    ++po.seed;
+    return o;
+  };
+  const Statistic w1 = [&](const IndexList& a, const IndexList& b) { return wasserstein1(pick(s6, a), pick(s6, b)); };
+  const Statistic ks = [&](const IndexList& a, const IndexList& b) { return ks_test(pick(s6, a), pick(s6, b)).statistic; };
+  const Statistic js = [&](const IndexList& a, const IndexList& b) {
+    return js_divergence(q6w4_density(w4, q6, a, options_.grid).v, q6w4_density(w4, q6, b, options_.grid).v);
+  };
+  const Statistic en = [&](const IndexList& a, const IndexList& b) {
+    return energy_distance(points_of(w4, q6, a), points_of(w4, q6, b), options_.energy_bootstrap);
+  };
+  Assessed x = assess(na, nb, w1, bo, next());
+  m.w1_s6 = x.interval, m.p_w1_s6 = x.test;
+  x = assess(na, nb, ks, bo, next());
+  m.ks_s6 = x.interval, m.p_ks_s6 = x.test;
+  x = assess(na, nb, js, bo, next());
+  m.js_q6w4 = x.interval, m.p_js_q6w4 = x.test;
+  x = assess(na, nb, en, bo, next());
+  m.energy_q6w4 = x.interval, m.p_energy_q6w4 = x.test;
+  // Class fractions: the signed difference f_sim - f_exp (not clipped), tested by |difference|.
+  std::vector<int> bins;
+  for (int32_t c : E.cls) bins.push_back(class_bin(c));
+  for (int32_t c : S.cls) bins.push_back(class_bin(c));
+  BootstrapOptions signed_bo = bo;
+  signed_bo.nonnegative = false;
+  for (int k = 0; k < kNumClassBins; ++k) {
+    auto frac = [&bins, k](const IndexList& idx) {
+      std::size_t c = 0;
+      for (auto i : idx) c += bins[i] == k;
+      return static_cast<double>(c) / static_cast<double>(idx.size());
+    };
+    const Statistic diff = [frac](const IndexList& a, const IndexList& b) { return frac(b) - frac(a); };
+    const Statistic absdiff = [frac](const IndexList& a, const IndexList& b) { return std::fabs(frac(b) - frac(a)); };
+    m.class_diff[k] = assess(na, nb, diff, signed_bo, next(), &absdiff);
+  }
+}
+
+void CompareRun::find_best_fit(CompareResult& r, const SideFrame& E, const std::vector<SideFrame>& frames) const {
+  const StageTimeline& w = r.stages;
+  const std::size_t a = w.empty ? 0 : w.first, b = w.empty ? frames.size() - 1 : w.last;
+  std::vector<std::vector<double>> s6;
+  for (std::size_t k = a; k <= b; ++k) s6.push_back(frames[k].s6);
+  BestFit fit(options_.best_fit);
+  fit.compute(E.s6, s6);
+  BestFitResult res = fit.result();
+  res.best += a;
+  for (auto& k : res.indistinguishable) k += a;
+  std::vector<double> w1(frames.size(), std::nan("")), p(frames.size(), std::nan(""));
+  for (std::size_t k = a; k <= b; ++k) w1[k] = res.w1[k - a], p[k] = res.p_value[k - a];
+  res.w1 = std::move(w1);
+  res.p_value = std::move(p);
+  r.best_fit = std::move(res);
+}
+
+void CompareRun::assess_voronoi(MatchedState& m, const std::vector<double>& exp, const std::vector<double>& sim) const {
+  const std::vector<double> phi = concat(exp, sim);
+  PermutationOptions po = options_.permutation;
+  po.seed += 101;
+  const Statistic w1 = [&](const IndexList& a, const IndexList& b) { return wasserstein1(pick(phi, a), pick(phi, b)); };
+  const Statistic ks = [&](const IndexList& a, const IndexList& b) { return ks_test(pick(phi, a), pick(phi, b)).statistic; };
+  m.w1_phi = assess(exp.size(), sim.size(), w1, options_.bootstrap, po);
+  po.seed += 1;
+  m.ks_phi = assess(exp.size(), sim.size(), ks, options_.bootstrap, po);
+}
+
+void CompareRun::match_global(CompareResult& r, const MatchOptions& mo, double target) const {
+  const StageTimeline& w = r.stages;
+  F6Matcher all(mo);
+  all.compute(r.time, r.F6, target);
+  r.match_all_frames = all.result();
+  if (!w.empty) {
+    F6Matcher in(mo);
+    in.compute(slice(r.time, w.first, w.last), slice(r.F6, w.first, w.last), target);
+    r.match = F6Matcher::shifted(in.result(), w.first);
+  } else {
+    r.match = r.match_all_frames;
+    r.match.crossings.clear();
+    r.match.picked.clear();
+    r.match.outside = true;
+  }
+  for (const Crossing& c : r.match_all_frames.crossings)
+    if (!w.in_window(c.frame_before) || !w.in_window(c.frame_after)) ++r.crossings_outside_stage;
+  if (!r.match.outside) {
+    for (std::size_t i : r.match.picked) {
+      const Crossing& c = r.match.crossings[i];
+      const int st = std::max(w.stage[c.frame_before], w.stage[c.frame_after]);
+      if (st == 2 || (st == 0 && c.frame_before == c.frame_after))
+        r.warnings.insert(r.warnings.begin(), std::string("the match is in the ") + stage_name(st) + " stage, not while vibrating: " +
+                                                  frame_where(r, c.nearest_frame) + " (--stage " + stage_choice_name(w.choice) + ")");
+    }
+    return;
+  }
+  r.no_match_reason = no_match_reason(r, target);
+  if (!options_.allow_outside) throw NoMatchError(r.no_match_reason + "; --allow-outside compares with the closest frame");
+  r.warnings.insert(r.warnings.begin(), "NO MATCH: " + r.no_match_reason + "; comparing with the closest " +
+                                            std::string(w.empty ? "" : stage_choice_name(w.choice)) +
+                                            (w.empty ? "" : " ") + "frame instead (--allow-outside)");
+}
 
 MatchRegion parse_match_region(const std::string& text) {
   if (text == "none") return MatchRegion::none;
@@ -184,17 +385,10 @@ void CompareRun::compute(const SideLoader& exp, const SideLoader& sim) {
   if (!(mo.frequency > 0.0)) mo.frequency = frequency_from(sim.info().parameters);
   if (use_step) mo.frequency = 0.0;  // steps are not seconds: no period count
   r.frequency = mo.frequency;
-  F6Matcher matcher(mo);
-  matcher.compute(r.time, r.F6, E.F6);
-  r.match = matcher.result();
-  if (r.match.outside) {
-    if (!options_.allow_outside) matcher.require_inside("F6");
-    r.warnings.push_back(fmt("F6_exp = %.6f is OUTSIDE the trajectory's F6 range [%.6f, %.6f]: there is no matched "
-                             "state; comparing with the closest frame instead",
-                             E.F6, r.match.f6_min, r.match.f6_max) +
-                         " (" + std::to_string(r.match.closest_frame) + ")");
-  }
-
+  r.stages = stage_timeline(r, frames, use_step);
+  r.periods = r.stages.periods;
+  mo.time_origin = r.stages.vibration_start;
+  match_global(r, mo, E.F6);
   // Optional region match (reported beside the global one; distributions use the global match).
   if (options_.match_region != MatchRegion::none) {
     RegionMatch rm;
@@ -209,8 +403,10 @@ void CompareRun::compute(const SideLoader& exp, const SideLoader& sim) {
       throw InputError(std::isfinite(rm.target) ? sim.info().path : exp.info().path,
                        "region " + std::string(match_region_name(rm.region)) + " is empty in some frame; cannot match by " + what);
     F6Matcher rmatch(mo);
-    rmatch.compute(r.time, series, rm.target);
-    rm.match = rmatch.result();
+    const StageTimeline& w = r.stages;
+    const std::size_t a = w.empty ? 0 : w.first, b = w.empty ? T - 1 : w.last;
+    rmatch.compute(slice(r.time, a, b), slice(series, a, b), rm.target);
+    rm.match = F6Matcher::shifted(rmatch.result(), a);
     if (rm.match.outside) {
       if (!options_.allow_outside) rmatch.require_inside(what);
       r.warnings.push_back(what + " of the experiment is outside the trajectory's range; closest frame " +
@@ -233,8 +429,18 @@ void CompareRun::compute(const SideLoader& exp, const SideLoader& sim) {
     d.ks_p = ks.p_value;
     d.js_q6w4 = js_divergence(dens_exp, q6w4_density(S.w4, S.q6, {}, options_.grid).v);
     d.energy_q6w4 = energy_distance(pts_exp, points(S, nullptr), options_.energy_per_frame);
+    if (options_.per_frame_permutations > 0) {
+      Permutation1D perm({options_.per_frame_permutations, options_.permutation.seed + 1000 + static_cast<uint64_t>(k)});
+      perm.compute(E.s6, S.s6);
+      d.w1_s6_p = perm.result().w1.p_value;
+      d.w1_s6_null_q95 = perm.result().w1.null_q95;
+      d.ks_s6_perm_p = perm.result().ks.p_value;
+      d.ks_s6_null_q95 = perm.result().ks.null_q95;
+    }
     r.per_frame[k] = d;
   }
+
+  find_best_fit(r, E, frames);
 
   // Matched states.
   std::vector<Crossing> chosen;
@@ -242,7 +448,7 @@ void CompareRun::compute(const SideLoader& exp, const SideLoader& sim) {
     Crossing c;
     c.frame_before = c.frame_after = c.nearest_frame = r.match.closest_frame;
     c.time = r.time[c.nearest_frame];
-    c.periods = mo.frequency > 0 ? c.time * mo.frequency : std::nan("");
+    c.periods = r.stages.periods_at(c.time);
     c.nearest_f6 = r.match.closest_f6;
     c.f6_offset = c.nearest_f6 - E.F6;
     chosen.push_back(c);
@@ -266,29 +472,22 @@ void CompareRun::compute(const SideLoader& exp, const SideLoader& sim) {
     m.d = distances(E, S, options_, options_.energy);
     m.classes_sim = class_fractions(S.cls);
     m.f6_sim = region_f6(S);
-    const BootstrapOptions& bo = options_.bootstrap;
-    m.w1_s6 = bootstrap_interval(E.size(), S.size(), [&](const IndexList& a, const IndexList& b) {
-      return wasserstein1(pick(E.s6, a), pick(S.s6, b));
-    }, bo);
-    m.ks_s6 = bootstrap_interval(E.size(), S.size(), [&](const IndexList& a, const IndexList& b) {
-      return ks_test(pick(E.s6, a), pick(S.s6, b)).statistic;
-    }, bo);
-    m.js_q6w4 = bootstrap_interval(E.size(), S.size(), [&](const IndexList& a, const IndexList& b) {
-      return js_divergence(q6w4_density(E.w4, E.q6, a, options_.grid).v, q6w4_density(S.w4, S.q6, b, options_.grid).v);
-    }, bo);
-    m.energy_q6w4 = bootstrap_interval(E.size(), S.size(), [&](const IndexList& a, const IndexList& b) {
-      return energy_distance(points(E, &a), points(S, &b), options_.energy_bootstrap);
-    }, bo);
+    assess_distributions(m, E, S);
     const bool sim_spatial = spatial && sim.packings().size() > m.frame && !sim.packings()[m.frame].position.empty();
     if (sim_spatial) {
       m.phi_sim = packing_fractions(sim.packings()[m.frame], S.source_index);
       m.radial_sim = radial_density(sim.packings()[m.frame]);
       if (r.phi_exp.available && m.phi_sim.available && !r.phi_exp.voronoi.empty() && !m.phi_sim.voronoi.empty()) {
-        m.w1_phi_voronoi = wasserstein1(r.phi_exp.voronoi, m.phi_sim.voronoi);
-        m.ks_phi_voronoi = ks_test(r.phi_exp.voronoi, m.phi_sim.voronoi).statistic;
+        assess_voronoi(m, r.phi_exp.voronoi, m.phi_sim.voronoi);
+        m.w1_phi_voronoi = m.w1_phi.interval.value;
+        m.ks_phi_voronoi = m.ks_phi.interval.value;
       }
     }
     r.matched.push_back(std::move(m));
+  }
+  if (!r.matched.empty()) {
+    const auto& set = r.best_fit.indistinguishable;
+    r.equal_f6_agrees = std::find(set.begin(), set.end(), r.matched.front().frame) != set.end();
   }
 
   // Noise floor: the same distances between two random halves of the experiment.

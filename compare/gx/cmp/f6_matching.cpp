@@ -50,7 +50,7 @@ void F6Matcher::compute(const std::vector<double>& times, const std::vector<doub
     c.frame_after = b;
     c.fraction = frac;
     c.time = times[a] + frac * (times[b] - times[a]);
-    c.periods = freq > 0.0 ? c.time * freq : std::numeric_limits<double>::quiet_NaN();
+    c.periods = freq > 0.0 ? (c.time - options_.time_origin) * freq : std::numeric_limits<double>::quiet_NaN();
     const double ga = std::fabs(f6[a] - target), gb = std::fabs(f6[b] - target);
     c.nearest_frame = gb < ga ? b : a;
     c.nearest_f6 = f6[c.nearest_frame];
@@ -88,6 +88,16 @@ void F6Matcher::compute(const std::vector<double>& times, const std::vector<doub
     }
   }
   result_ = std::move(r);
+}
+
+MatchResult F6Matcher::shifted(MatchResult r, std::size_t first) {
+  r.closest_frame += first;
+  for (Crossing& c : r.crossings) {
+    c.frame_before += first;
+    c.frame_after += first;
+    c.nearest_frame += first;
+  }
+  return r;
 }
 
 void F6Matcher::require_inside(const std::string& what) const {

@@ -18,7 +18,7 @@ const char* pick_name(Pick pick);
 
 struct Crossing {
   double time = 0.0;         // interpolated crossing time (s)
-  double periods = 0.0;      // time * vibration frequency; NaN when the frequency is unknown
+  double periods = 0.0;      // (time - time_origin) * vibration frequency; NaN when the frequency is unknown
   std::size_t frame_before = 0, frame_after = 0;  // bracketing stored frames (equal at an exact hit)
   double fraction = 0.0;     // position between them, in [0, 1]
   std::size_t nearest_frame = 0;  // stored frame used for distributions
@@ -40,6 +40,7 @@ struct MatchResult {
 struct MatchOptions {
   Pick pick = Pick::first;
   double frequency = 0.0;  // vibration frequency (Hz) for the period count; <= 0: unknown
+  double time_origin = 0.0;  // the vibration's start on the time axis (stages.hpp): periods count from it
 };
 
 // Compute object: F6Matcher m(options); m.compute(times, f6, target); m.result().
@@ -54,6 +55,9 @@ class F6Matcher {
   // Throws gx::NoMatchError with a plain message naming the closest frame when outside;
   // `what` names the quantity ("F6", "F6_cw", ...).
   void require_inside(const std::string& what) const;
+  // The result of a match computed on frames [first, ...] of a longer trajectory, with every frame
+  // index made an index of the whole trajectory.
+  static MatchResult shifted(MatchResult r, std::size_t first);
 
  private:
   MatchOptions options_;

@@ -181,6 +181,32 @@ class Writer {
 
 std::string matched_suffix(std::size_t i, std::size_t n) { return n > 1 ? "_m" + std::to_string(i) : ""; }
 
+// gnuplot rectangles shading what is not vibration on axis x: the settled frames before the
+// vibration's start and the relaxation after it stopped (stages.hpp), each labelled.
+std::string stage_shading(const CompareResult& r, const std::vector<double>& x) {
+  const auto& st = r.stages.stage;
+  if (st.empty() || x.empty()) return "";
+  long last_settled = -1, last_vib = -1, last_relaxed = -1;
+  for (std::size_t k = 0; k < st.size(); ++k) {
+    if (st[k] == 0) last_settled = static_cast<long>(k);
+    if (st[k] == 1) last_vib = static_cast<long>(k);
+    if (st[k] == 2) last_relaxed = static_cast<long>(k);
+  }
+  std::ostringstream o;
+  auto rect = [&](int id, double a, double b, const char* label) {
+    if (!(b > a)) return;
+    o << "  set object " << id << " rect from " << num(a) << ", graph 0 to " << num(b)
+      << ", graph 1 behind fc rgb '#E6E6E6' fs solid 1.0 noborder\n"
+      << "  set label " << id << " '" << label << "' at " << num(0.5 * (a + b)) << ", graph 0.97 center front font ',9'\n";
+  };
+  if (last_settled > 0) rect(11, x.front(), x[static_cast<std::size_t>(last_settled)], "settling");
+  if (last_relaxed >= 0) {
+    const std::size_t from = last_vib >= 0 ? static_cast<std::size_t>(last_vib) : (last_settled >= 0 ? static_cast<std::size_t>(last_settled) : 0);
+    rect(12, x[from], x[static_cast<std::size_t>(last_relaxed)], "relaxation");
+  }
+  return o.str();
+}
+
 // Central slab of a packing in units of d: (x, z, class bin) of particles with |y - y_c| <= d/2.
 struct SideView {
   std::vector<std::array<double, 3>> pts;
@@ -231,45 +257,52 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
   Writer w(dir, term, options_, colours_for(options_.palette));
   const SideFrame& E = exp.frames().front();
   const double nan = std::nan("");
-  const std::string xlabel = r.time_axis == "step" ? "step" : "time (s)";
+  // Time axes are vibration periods from the vibration's start when the frequency is known.
+  const bool in_periods = r.frequency > 0 && !r.periods.empty();
+  const std::string xlabel = in_periods ? "vibration periods" : (r.time_axis == "step" ? "step" : "time (s)");
+  std::vector<double> x = in_periods ? r.periods : r.time;
+  const std::string shading = stage_shading(r, x);
+  const double x_match = r.matched.empty() ? nan : (in_periods ? r.matched.front().crossing.periods : r.matched.front().crossing.time);
 
   // ---- 1: F6(t) ---------------------------------------------------------------------------------
   {
     FigureRecord rec{"fig1_f6_time", "F6(t) of the simulation, the experiment's F6 and the matched state; F6(t) per region", {}, "", "", ""};
     {
       auto f = w.open(rec, rec.name + ".dat");
-      f << "# frame time_s periods F6 F6_cw F6_bw F6_core\n";
+      f << "# frame time_s periods F6 F6_cw F6_bw F6_core stage x (x: the plotted axis, " << xlabel
+        << "; periods from the vibration's start; stage 0 settled, 1 vibrating, 2 relaxed, -1 unknown)\n";
       for (std::size_t k = 0; k < r.time.size(); ++k)
-        f << k << ' ' << num(r.time[k]) << ' ' << num(r.frequency > 0 ? r.time[k] * r.frequency : nan) << ' '
-          << num(r.F6[k]) << ' ' << num(r.F6_cw[k]) << ' ' << num(r.F6_bw[k]) << ' ' << num(r.F6_core[k]) << "\n";
+        f << k << ' ' << num(r.time[k]) << ' ' << num(r.periods.empty() ? nan : r.periods[k]) << ' '
+          << num(r.F6[k]) << ' ' << num(r.F6_cw[k]) << ' ' << num(r.F6_bw[k]) << ' ' << num(r.F6_core[k]) << ' '
+          << (r.stages.stage.empty() ? -1 : r.stages.stage[k]) << ' ' << num(x[k]) << "\n";
     }
     {
       auto f = w.open(rec, rec.name + "_match.dat");
-      f << "# crossing_time_s F6_exp nearest_frame_time_s nearest_frame_F6 picked\n";
+      f << "# crossing_x F6_exp nearest_frame_x nearest_frame_F6 picked (x: " << xlabel << ")\n";
       for (std::size_t i = 0; i < r.match.crossings.size(); ++i) {
         const Crossing& c = r.match.crossings[i];
         const bool picked = std::find(r.match.picked.begin(), r.match.picked.end(), i) != r.match.picked.end();
-        f << num(c.time) << ' ' << num(r.match.target) << ' ' << num(r.time[c.nearest_frame]) << ' '
+        f << num(in_periods ? c.periods : c.time) << ' ' << num(r.match.target) << ' ' << num(x[c.nearest_frame]) << ' '
           << num(c.nearest_f6) << ' ' << (picked ? 1 : 0) << "\n";
       }
       if (r.match.outside)
-        f << num(r.time[r.match.closest_frame]) << ' ' << num(r.match.closest_f6) << ' '
-          << num(r.time[r.match.closest_frame]) << ' ' << num(r.match.closest_f6) << " 1\n";
+        f << num(x[r.match.closest_frame]) << ' ' << num(r.match.closest_f6) << ' '
+          << num(x[r.match.closest_frame]) << ' ' << num(r.match.closest_f6) << " 1\n";
     }
     std::ostringstream setup;
     setup << "F6_exp = " << num(r.f6_exp.F6) << "\nF6_exp_cw = " << num(r.f6_exp.cw) << "\nF6_exp_bw = "
           << num(r.f6_exp.bw) << "\nF6_exp_core = " << num(r.f6_exp.core) << "\n";
     std::ostringstream body;
-    body << "  set multiplot layout 1,2\n"
+    body << "  set multiplot layout 1,2\n" << shading
          << "  set xlabel '" << xlabel << "'; set ylabel 'F_6'; set key bottom right; set grid\n"
          << "  set title 'F_6(t) and the matched state'\n"
-         << "  plot '" << rec.name << ".dat' u 2:4 w lp pt 7 ps 0.5 lc rgb sim_colour t 'simulation', \\\n"
+         << "  plot '" << rec.name << ".dat' u 9:4 w lp pt 7 ps 0.5 lc rgb sim_colour t 'simulation', \\\n"
          << "       F6_exp w l dt 2 lw 2 lc rgb exp_colour t sprintf('experiment F_6 = %.4f', F6_exp), \\\n"
          << "       '" << rec.name << "_match.dat' u 1:($5==1?$2:NaN) w p pt 6 ps 2.5 lw 2 lc rgb '#D55E00' t 'matched (interpolated)', \\\n"
          << "       '' u 3:($5==1?$4:NaN) w p pt 2 ps 2 lw 2 lc rgb '#D55E00' t 'nearest stored frame'\n"
          << "  set title 'F_6(t) per region (dashed: experiment)'\n"
-         << "  plot '" << rec.name << ".dat' u 2:5 w l lw 2 lc rgb '#E41A1C' t 'CW', '' u 2:6 w l lw 2 lc rgb '#1F5FBF' t 'BW', \\\n"
-         << "       '' u 2:7 w l lw 2 lc rgb '#2CA02C' t 'core', F6_exp_cw w l dt 2 lc rgb '#E41A1C' notitle, \\\n"
+         << "  plot '" << rec.name << ".dat' u 9:5 w l lw 2 lc rgb '#E41A1C' t 'CW', '' u 9:6 w l lw 2 lc rgb '#1F5FBF' t 'BW', \\\n"
+         << "       '' u 9:7 w l lw 2 lc rgb '#2CA02C' t 'core', F6_exp_cw w l dt 2 lc rgb '#E41A1C' notitle, \\\n"
          << "       F6_exp_bw w l dt 2 lc rgb '#1F5FBF' notitle, F6_exp_core w l dt 2 lc rgb '#2CA02C' notitle\n"
          << "  unset multiplot\n";
     w.script(rec, 1400, 560, setup.str(), body.str());
@@ -281,25 +314,27 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
     FigureRecord rec{"fig7_distance_time", "Distances between every simulation frame and the experiment, with the noise floors", {}, "", "", ""};
     {
       auto f = w.open(rec, rec.name + ".dat");
-      f << "# frame time_s F6 W1_S6 KS_S6 KS_p JS_Q6W4 energy_Q6W4\n";
+      f << "# frame x F6 W1_S6 KS_S6 KS_p JS_Q6W4 energy_Q6W4 W1_S6_null_q95 KS_S6_null_q95 W1_S6_p KS_S6_perm_p (x: "
+        << xlabel << "; null_q95: 95th percentile of the permuted distance at the frame's sizes)\n";
       for (std::size_t k = 0; k < r.per_frame.size(); ++k) {
         const DistanceSet& d = r.per_frame[k];
-        f << k << ' ' << num(r.time[k]) << ' ' << num(r.F6[k]) << ' ' << num(d.w1_s6) << ' ' << num(d.ks_s6) << ' '
-          << num(d.ks_p) << ' ' << num(d.js_q6w4) << ' ' << num(d.energy_q6w4) << "\n";
+        f << k << ' ' << num(x[k]) << ' ' << num(r.F6[k]) << ' ' << num(d.w1_s6) << ' ' << num(d.ks_s6) << ' '
+          << num(d.ks_p) << ' ' << num(d.js_q6w4) << ' ' << num(d.energy_q6w4) << ' ' << num(d.w1_s6_null_q95) << ' '
+          << num(d.ks_s6_null_q95) << ' ' << num(d.w1_s6_p) << ' ' << num(d.ks_s6_perm_p) << "\n";
       }
     }
     std::ostringstream setup;
-    setup << "t_match = " << num(r.matched.empty() ? nan : r.matched.front().crossing.time) << "\n"
+    setup << "t_match = " << num(x_match) << "\n"
           << "nf_w1 = " << num(r.nf_w1_s6.mean) << "\nnf_ks = " << num(r.nf_ks_s6.mean) << "\nnf_js = "
           << num(r.nf_js_q6w4.mean) << "\nnf_e = " << num(r.nf_energy_q6w4.mean) << "\n";
     std::ostringstream body;
     const std::string d = "'" + rec.name + ".dat'";
-    body << "  set multiplot layout 2,2\n  set grid; set xlabel '" << xlabel << "'; set key top right\n"
+    body << "  set multiplot layout 2,2\n" << shading << "  set grid; set xlabel '" << xlabel << "'; set key top right\n"
          << "  set arrow 1 from t_match, graph 0 to t_match, graph 1 nohead dt 3 lc rgb '#D55E00'\n"
-         << "  set title 'W_1(S_6)'; plot " << d << " u 2:4 w lp pt 7 ps 0.4 lc rgb sim_colour t 'sim vs exp', nf_w1 w l dt 2 lc rgb exp_colour t 'noise floor'\n"
-         << "  set title 'KS statistic (S_6)'; plot " << d << " u 2:5 w lp pt 7 ps 0.4 lc rgb sim_colour t 'sim vs exp', nf_ks w l dt 2 lc rgb exp_colour t 'noise floor'\n"
-         << "  set title 'Jensen-Shannon (W_4, Q_6)'; plot " << d << " u 2:7 w lp pt 7 ps 0.4 lc rgb sim_colour t 'sim vs exp', nf_js w l dt 2 lc rgb exp_colour t 'noise floor'\n"
-         << "  set title 'energy distance (W_4, Q_6)'; plot " << d << " u 2:8 w lp pt 7 ps 0.4 lc rgb sim_colour t 'sim vs exp (subsampled)', nf_e w l dt 2 lc rgb exp_colour t 'noise floor'\n"
+         << "  set title 'W_1(S_6)'; plot " << d << " u 2:4 w lp pt 7 ps 0.4 lc rgb sim_colour t 'sim vs exp', '' u 2:9 w l dt 2 lw 2 lc rgb exp_colour t 'noise floor (permutation 95 %)'\n"
+         << "  set title 'KS statistic (S_6)'; plot " << d << " u 2:5 w lp pt 7 ps 0.4 lc rgb sim_colour t 'sim vs exp', '' u 2:10 w l dt 2 lw 2 lc rgb exp_colour t 'noise floor (permutation 95 %)'\n"
+         << "  set title 'Jensen-Shannon (W_4, Q_6)'; plot " << d << " u 2:7 w lp pt 7 ps 0.4 lc rgb sim_colour t 'sim vs exp', nf_js w l dt 2 lc rgb exp_colour t 'noise floor (split halves)'\n"
+         << "  set title 'energy distance (W_4, Q_6)'; plot " << d << " u 2:8 w lp pt 7 ps 0.4 lc rgb sim_colour t 'sim vs exp (subsampled)', nf_e w l dt 2 lc rgb exp_colour t 'noise floor (split halves)'\n"
          << "  unset multiplot\n  unset arrow 1\n";
     w.script(rec, 1300, 900, setup.str(), body.str());
     figures_.push_back(rec);

@@ -23,10 +23,25 @@ std::string f(const char* fmt, double v) {
   return buf;
 }
 
-json interval_json(const Interval& iv) {
-  return {{"value", num(iv.value)}, {"ci_lo", num(iv.lo)}, {"ci_hi", num(iv.hi)}, {"se", num(iv.se)},
-          {"replicates", iv.replicates}};
+// A distance: value = the bias-corrected estimate, [ci_lo, ci_hi] its basic bootstrap interval
+// (docs/compare.md), p_value and null_q95 from the permutation test at the actual sizes.
+json interval_json(const Interval& iv, const PermutationTest* t = nullptr) {
+  json j = {{"value", num(iv.estimate)}, {"plug_in", num(iv.value)}, {"ci_lo", num(iv.lo)}, {"ci_hi", num(iv.hi)},
+            {"percentile_ci", {num(iv.pct_lo), num(iv.pct_hi)}}, {"se", num(iv.se)}, {"replicates", iv.replicates}};
+  if (t) {
+    j["p_value"] = num(t->p_value);
+    j["null_q95"] = num(t->null_q95);
+    j["permutations"] = t->permutations;
+  }
+  return j;
 }
+json assessed_json(const Assessed& a);
+json class_diff_json(const MatchedState& m) {
+  json j = json::object();
+  for (int b = 0; b < kNumClassBins; ++b) j[class_bin_name(b)] = assessed_json(m.class_diff[b]);
+  return j;
+}
+json assessed_json(const Assessed& a) { return a.available ? interval_json(a.interval, &a.test) : json(nullptr); }
 
 json noise_json(const NoiseFloor& nf) {
   return {{"mean", num(nf.mean)}, {"sd", num(nf.sd)}, {"splits", nf.splits}, {"half_size", nf.half_size}};
@@ -72,9 +87,15 @@ double mean_of(const std::vector<double>& v) {
   return s / v.size();
 }
 
+// The bias-corrected estimate with its basic bootstrap interval (bootstrap.hpp).
 std::string ci(const Interval& iv, const char* fmt) {
-  if (!std::isfinite(iv.lo)) return f(fmt, iv.value);
-  return f(fmt, iv.value) + " [" + f(fmt, iv.lo) + ", " + f(fmt, iv.hi) + "]";
+  if (!std::isfinite(iv.lo)) return f(fmt, iv.estimate);
+  return f(fmt, iv.estimate) + " [" + f(fmt, iv.lo) + ", " + f(fmt, iv.hi) + "]";
+}
+
+std::string p_text(const PermutationTest& t) {
+  if (!std::isfinite(t.p_value)) return "n/a";
+  return (t.p_value <= 1.0 / (t.permutations + 1) + 1e-12 ? "< " + f("%.2g", 1.5 / (t.permutations + 1)) : f("%.3g", t.p_value));
 }
 
 std::string html_escape(const std::string& s) {
@@ -111,22 +132,29 @@ struct Table {
 };
 
 Table distance_table(const CompareResult& r, const MatchedState& m) {
-  Table t{{"distance", "value [95 % CI]", "noise floor (split halves)", "note"}, {}};
-  auto nf = [](const NoiseFloor& n) { return f("%.4g", n.mean) + " ± " + f("%.2g", n.sd); };
-  t.rows.push_back({"W1(S6)", ci(m.w1_s6, "%.4g"), nf(r.nf_w1_s6), "1-Wasserstein, units of S6"});
-  t.rows.push_back({"KS(S6)", ci(m.ks_s6, "%.4g"), nf(r.nf_ks_s6), "p = " + f("%.3g", m.d.ks_p)});
-  t.rows.push_back({"JS(W4, Q6)", ci(m.js_q6w4, "%.4g"), nf(r.nf_js_q6w4), "base 2, smoothed densities, fixed grid"});
-  t.rows.push_back({"energy(W4, Q6)", ci(m.energy_q6w4, "%.4g"), nf(r.nf_energy_q6w4), "V-statistic"});
-  if (std::isfinite(m.w1_phi_voronoi))
-    t.rows.push_back({"W1(phi_Voronoi)", f("%.4g", m.w1_phi_voronoi), "", "KS " + f("%.4g", m.ks_phi_voronoi)});
+  (void)r;
+  Table t{{"distance", "estimate [95 % CI]", "plug-in", "p (permutation)", "noise floor (null 95 %)", "note"}, {}};
+  auto row = [&](const char* name, const Interval& iv, const PermutationTest& pt, const std::string& note) {
+    t.rows.push_back({name, ci(iv, "%.4g"), f("%.4g", iv.value), p_text(pt), f("%.4g", pt.null_q95), note});
+  };
+  row("W1(S6)", m.w1_s6, m.p_w1_s6, "1-Wasserstein, units of S6");
+  row("KS(S6)", m.ks_s6, m.p_ks_s6, "asymptotic KS p = " + f("%.3g", m.d.ks_p));
+  row("JS(W4, Q6)", m.js_q6w4, m.p_js_q6w4, "base 2, smoothed densities, fixed grid");
+  row("energy(W4, Q6)", m.energy_q6w4, m.p_energy_q6w4, "V-statistic (1000-point subsamples in the resamples)");
+  if (m.w1_phi.available) row("W1(phi_Voronoi)", m.w1_phi.interval, m.w1_phi.test, "Voronoi packing fraction");
+  if (m.ks_phi.available) row("KS(phi_Voronoi)", m.ks_phi.interval, m.ks_phi.test, "Voronoi packing fraction");
   return t;
 }
 
 Table class_table(const CompareResult& r, const MatchedState& m) {
-  Table t{{"class", "experiment", "simulation", "sim − exp"}, {}};
-  for (int b = 0; b < kNumClassBins; ++b)
-    t.rows.push_back({class_bin_name(b), f("%.4f", r.classes_exp[b]), f("%.4f", m.classes_sim[b]),
-                      f("%+.4f", m.classes_sim[b] - r.classes_exp[b])});
+  Table t{{"class", "experiment", "simulation", "sim − exp [95 % CI]", "p (permutation)"}, {}};
+  for (int b = 0; b < kNumClassBins; ++b) {
+    const Assessed& a = m.class_diff[b];
+    std::string d = f("%+.4f", m.classes_sim[b] - r.classes_exp[b]);
+    if (a.available && std::isfinite(a.interval.lo)) d += " [" + f("%+.4f", a.interval.lo) + ", " + f("%+.4f", a.interval.hi) + "]";
+    t.rows.push_back({class_bin_name(b), f("%.4f", r.classes_exp[b]), f("%.4f", m.classes_sim[b]), d,
+                      a.available ? p_text(a.test) : "n/a"});
+  }
   return t;
 }
 
@@ -177,10 +205,8 @@ std::string match_sentence(const CompareResult& r, const MatchedState& m) {
   std::ostringstream o;
   char buf[512];
   if (m.outside) {
-    std::snprintf(buf, sizeof buf,
-                  "**No matched state:** F6_exp = %.4f lies outside the trajectory's range [%.4f, %.4f]. The closest "
-                  "frame, %zu (%s, F6 = %.4f), is compared instead.",
-                  r.f6_exp.F6, r.match.f6_min, r.match.f6_max, m.frame, r.time_text(m.time).c_str(), m.F6);
+    std::snprintf(buf, sizeof buf, "**No matched state:** %s. The closest frame, %zu (%s, F6 = %.4f), is compared instead.",
+                  r.no_match_reason.c_str(), m.frame, r.time_text(m.time).c_str(), m.F6);
   } else {
     std::snprintf(buf, sizeof buf,
                   "F6_sim(t) = F6_exp = %.4f at %s%s (between frames %zu and %zu, fraction %.3f, %s). Nearest "
@@ -192,6 +218,45 @@ std::string match_sentence(const CompareResult& r, const MatchedState& m) {
   }
   o << buf;
   return o.str();
+}
+
+// The best fit by W1(S6) and the frames indistinguishable from it, beside the equal-F6 frame.
+std::string best_fit_sentence(const CompareResult& r) {
+  const BestFitResult& b = r.best_fit;
+  if (b.w1.empty()) return "";
+  auto where = [&](std::size_t k) {
+    return "frame " + std::to_string(k) + (r.periods.empty() || !std::isfinite(r.periods[k]) ? "" : f(" (%.1f periods)", r.periods[k]));
+  };
+  std::string s = "Best fit by W1(S6) in the matching window: " + where(b.best) + f(", W1 = %.4g. ", b.w1[b.best]);
+  if (b.replicates == 0) return s + "(No bootstrap: the set of indistinguishable frames is not computed.)";
+  s += "Indistinguishable from it (paired bootstrap over the experiment's particles, B = " + std::to_string(b.replicates) +
+       f(", p >= %.2g): ", r.options.best_fit.alpha);
+  for (std::size_t i = 0; i < b.indistinguishable.size(); ++i) s += (i ? ", " : "") + std::to_string(b.indistinguishable[i]);
+  s += " (" + std::to_string(b.indistinguishable.size()) + " frame(s)). ";
+  if (!r.matched.empty()) {
+    const std::size_t k = r.matched.front().frame;
+    s += r.equal_f6_agrees ? "The equal-F6 frame " + std::to_string(k) + " is among them: F6 matching and the best fit agree."
+                           : "The equal-F6 frame " + std::to_string(k) + f(" is NOT among them (p = %.3g): F6 matching and the best fit disagree.",
+                                                                        b.p_value[k]);
+  }
+  return s;
+}
+
+// The report's first line: where the match is, or why there is none.
+std::string headline(const CompareResult& r) {
+  const StageTimeline& w = r.stages;
+  if (!r.no_match_reason.empty()) return "NO MATCH: " + r.no_match_reason + ".";
+  if (r.matched.empty()) return "";
+  const MatchedState& m = r.matched.front();
+  const int st = w.stage.empty() ? -1 : std::max(w.stage[m.crossing.frame_before], w.stage[m.crossing.frame_after]);
+  std::string s = f("Matched at F6_exp = %.4f", r.f6_exp.F6);
+  if (std::isfinite(m.crossing.periods)) s += f(" after %.1f vibration periods", m.crossing.periods);
+  else s += " at " + r.time_text(m.crossing.time);
+  s += std::string(" (") + (st < 0 ? "stage unknown" : std::string(stage_name(st == 0 ? 1 : st)) + " stage") +
+       ", nearest stored frame " + std::to_string(m.frame) + ")";
+  if (r.matched.size() > 1) s += "; " + std::to_string(r.matched.size()) + " matched states in all";
+  return s + ". Matching window: " + stage_choice_name(w.choice) + " frames" +
+         (w.empty ? std::string() : " " + std::to_string(w.first) + "-" + std::to_string(w.last)) + ".";
 }
 
 }  // namespace
@@ -254,6 +319,16 @@ nlohmann::json report_json(const CompareResult& r, const std::vector<FigureRecor
                                          {"solid_fraction", r.radial_exp.density}, {"note", r.radial_exp.note}}}};
   j["frequency_hz"] = r.frequency > 0 ? json(r.frequency) : json(nullptr);
   j["time_axis"] = r.time_axis;
+  j["headline"] = headline(r);
+  {
+    const StageTimeline& w = r.stages;
+    j["stage"] = {{"choice", stage_choice_name(w.choice)}, {"source", w.source},
+                  {"window", w.empty ? json(nullptr) : json::array({w.first, w.last})},
+                  {"vibration_start", num(w.vibration_start)},
+                  {"crossings_all_frames", r.match_all_frames.crossings.size()},
+                  {"crossings_outside_stage", r.crossings_outside_stage},
+                  {"no_match_reason", r.no_match_reason.empty() ? json(nullptr) : json(r.no_match_reason)}};
+  }
   j["match"] = match_json(r.match, o.match.pick);
   if (r.region_match.region != MatchRegion::none)
     j["region_match"] = {{"region", match_region_name(r.region_match.region)}, {"target", num(r.region_match.target)},
@@ -265,14 +340,19 @@ nlohmann::json report_json(const CompareResult& r, const std::vector<FigureRecor
     json cd = json::object();
     for (int b = 0; b < kNumClassBins; ++b) cd[class_bin_name(b)] = num(m.classes_sim[b] - r.classes_exp[b]);
     ms.push_back({{"frame", m.frame}, {"time", num(m.time)}, {"F6", num(m.F6)}, {"outside", m.outside},
+                  {"stage", stage_name(r.stages.stage.empty() ? -1 : r.stages.stage[m.frame])},
+                  {"periods", num(r.periods.empty() ? std::nan("") : r.periods[m.frame])},
                   {"crossing", crossing_json(m.crossing)},
-                  {"distances", {{"w1_s6", interval_json(m.w1_s6)},
-                                 {"ks_s6", interval_json(m.ks_s6)},
+                  {"distances", {{"w1_s6", interval_json(m.w1_s6, &m.p_w1_s6)},
+                                 {"ks_s6", interval_json(m.ks_s6, &m.p_ks_s6)},
                                  {"ks_s6_p_value", num(m.d.ks_p)},
-                                 {"js_q6w4", interval_json(m.js_q6w4)},
-                                 {"energy_q6w4", interval_json(m.energy_q6w4)},
+                                 {"js_q6w4", interval_json(m.js_q6w4, &m.p_js_q6w4)},
+                                 {"energy_q6w4", interval_json(m.energy_q6w4, &m.p_energy_q6w4)},
                                  {"w1_phi_voronoi", num(m.w1_phi_voronoi)},
-                                 {"ks_phi_voronoi", num(m.ks_phi_voronoi)}}},
+                                 {"ks_phi_voronoi", num(m.ks_phi_voronoi)},
+                                 {"w1_phi_voronoi_assessed", assessed_json(m.w1_phi)},
+                                 {"ks_phi_voronoi_assessed", assessed_json(m.ks_phi)},
+                                 {"class_differences", class_diff_json(m)}}},
                   {"classes", classes_json(m.classes_sim)}, {"class_differences", cd},
                   {"F6_regions", {{"F6", num(m.f6_sim.F6)}, {"F6_cw", num(m.f6_sim.cw)}, {"F6_bw", num(m.f6_sim.bw)},
                                   {"F6_core", num(m.f6_sim.core)}}},
@@ -283,6 +363,15 @@ nlohmann::json report_json(const CompareResult& r, const std::vector<FigureRecor
                                       {"solid_fraction", m.radial_sim.density}, {"note", m.radial_sim.note}}}});
   }
   j["matched"] = ms;
+  {
+    const BestFitResult& b = r.best_fit;
+    json ind = json::array();
+    for (auto k : b.indistinguishable) ind.push_back(k);
+    j["best_fit"] = {{"distance", "w1_s6"}, {"frame", b.best}, {"periods", num(r.periods.empty() ? std::nan("") : r.periods[b.best])},
+                     {"w1_s6", num(b.w1[b.best])}, {"indistinguishable", ind}, {"alpha", r.options.best_fit.alpha},
+                     {"replicates", b.replicates}, {"method", "paired bootstrap over the experiment's particles"},
+                     {"equal_f6_frame_indistinguishable", r.matched.empty() ? json(nullptr) : json(r.equal_f6_agrees)}};
+  }
   j["noise_floor"] = {{"w1_s6", noise_json(r.nf_w1_s6)}, {"ks_s6", noise_json(r.nf_ks_s6)},
                       {"js_q6w4", noise_json(r.nf_js_q6w4)}, {"energy_q6w4", noise_json(r.nf_energy_q6w4)}};
   json pf;
@@ -298,6 +387,12 @@ nlohmann::json report_json(const CompareResult& r, const std::vector<FigureRecor
   };
   pf["time"] = vec(r.time);
   pf["F6"] = vec(r.F6);
+  pf["periods"] = vec(r.periods);
+  {
+    json st = json::array();
+    for (int v : r.stages.stage) st.push_back(stage_name(v));
+    pf["stage"] = st;
+  }
   pf["F6_cw"] = vec(r.F6_cw);
   pf["F6_bw"] = vec(r.F6_bw);
   pf["F6_core"] = vec(r.F6_core);
@@ -306,6 +401,12 @@ nlohmann::json report_json(const CompareResult& r, const std::vector<FigureRecor
   pf["ks_s6_p_value"] = col([](const DistanceSet& d) { return d.ks_p; });
   pf["js_q6w4"] = col([](const DistanceSet& d) { return d.js_q6w4; });
   pf["energy_q6w4"] = col([](const DistanceSet& d) { return d.energy_q6w4; });
+  pf["w1_s6_p_value"] = col([](const DistanceSet& d) { return d.w1_s6_p; });
+  pf["w1_s6_null_q95"] = col([](const DistanceSet& d) { return d.w1_s6_null_q95; });
+  pf["ks_s6_p_value_permutation"] = col([](const DistanceSet& d) { return d.ks_s6_perm_p; });
+  pf["ks_s6_null_q95"] = col([](const DistanceSet& d) { return d.ks_s6_null_q95; });
+  pf["permutations"] = r.options.per_frame_permutations;
+  pf["best_fit_p_value"] = vec(r.best_fit.p_value);
   pf["energy_note"] = "per-frame energy distance: subsampled V-statistic (fixed seed), see options.energy_per_frame_max_pairs";
   j["per_frame"] = pf;
   json fig = json::array();
@@ -318,6 +419,7 @@ nlohmann::json report_json(const CompareResult& r, const std::vector<FigureRecor
 std::string report_markdown(const CompareResult& r, const std::vector<FigureRecord>& figures, const ReportContext& ctx) {
   std::ostringstream o;
   o << "# granxtal compare: experiment vs simulation at equal F6\n\n";
+  o << "**" << headline(r) << "**\n\n";
   o << "Generated " << ctx.created << " by granxtal " << gx::version() << ".\n\n`" << ctx.command_line << "`\n\n";
   o << "## Inputs\n\n";
   Table in{{"", "experiment", "simulation"}, {}};
@@ -341,6 +443,7 @@ std::string report_markdown(const CompareResult& r, const std::vector<FigureReco
     o << "\n";
   }
   o << "## Match\n\n";
+  o << best_fit_sentence(r) << "\n\n";
   o << "Pick rule: `" << pick_name(r.options.match.pick) << "`; " << r.match.crossings.size()
     << " crossing(s) of F6_exp = " << f("%.4f", r.f6_exp.F6) << " by F6_sim(t) (range " << f("%.4f", r.match.f6_min)
     << " to " << f("%.4f", r.match.f6_max) << ").";
@@ -373,12 +476,13 @@ std::string report_markdown(const CompareResult& r, const std::vector<FigureReco
     o << "## Matched state" << (r.matched.size() > 1 ? " " + std::to_string(mi) : "") << "\n\n";
     o << match_sentence(r, m) << "\n\n";
     o << "### Distances (matched frame vs experiment)\n\n" << md_table(distance_table(r, m)) << "\n";
-    o << "Intervals: percentile bootstrap over particles, B = " << r.options.bootstrap.replicates << ", level "
-      << f("%.2f", r.options.bootstrap.level) << ". Noise floor: the same distance between two random halves of the "
-      << "experiment (" << r.nf_w1_s6.splits << " splits of " << r.nf_w1_s6.half_size
-      << " particles; halves are smaller than the full sample, so the floor is slightly above the full-size one). "
-      << "Near zero a distance's percentile interval is shifted up (resamples repeat particles, which adds spread) and "
-      << "need not contain the estimate: judge a small distance against the noise floor.\n\n";
+    o << "Estimates are bias-corrected (2 D − mean of the bootstrap replicates D*; plug-in distances are biased "
+      << "upwards at finite n) with the basic bootstrap interval [2 D − q97.5(D*), 2 D − q2.5(D*)], both clipped at 0; "
+      << "B = " << r.options.bootstrap.replicates << " resamples over particles, level " << f("%.2f", r.options.bootstrap.level)
+      << ". p: permutation test of \"same distribution\" (the pooled particles relabelled at random at the actual sizes, P = "
+      << r.options.permutation.permutations << "); noise floor: the 95th percentile of the permuted distances, what two "
+      << "samples of these sizes from one distribution give. A distance below its noise floor is not evidence of a "
+      << "difference. Coverage of the intervals, measured by simulation: docs/compare.md.\n\n";
     o << "### Structure classes\n\n" << md_table(class_table(r, m)) << "\n";
     o << "### F6 per region and packing fractions\n\n" << md_table(region_table(r, m)) << "\n";
   }
@@ -406,7 +510,8 @@ std::string report_html(const CompareResult& r, const std::vector<FigureRecord>&
        "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:left}"
        "th{background:#eee}img{max-width:100%;border:1px solid #ddd}.warn{color:#a40}code{background:#f4f4f4}"
        "</style></head><body>\n";
-  o << "<h1>granxtal compare: experiment vs simulation at equal F6</h1>\n<p>Generated " << html_escape(ctx.created)
+  o << "<h1>granxtal compare: experiment vs simulation at equal F6</h1>\n<p class=\"headline\"><strong>"
+    << html_escape(headline(r)) << "</strong></p>\n<p>Generated " << html_escape(ctx.created)
     << " by granxtal " << gx::version() << ".<br><code>" << html_escape(ctx.command_line) << "</code></p>\n";
   Table in{{"", "experiment", "simulation"}, {}};
   in.rows.push_back({"file", r.exp_info.path, r.sim_info.path});
@@ -417,6 +522,7 @@ std::string report_html(const CompareResult& r, const std::vector<FigureRecord>&
   in.rows.push_back({"container", r.exp_info.container, r.sim_info.container});
   in.rows.push_back({"metrics", r.exp_info.metrics_reused ? "stored" : "computed", r.sim_info.metrics_reused ? "stored" : "computed"});
   o << "<h2>Inputs</h2>\n" << html_table(in);
+  o << "<p>" << html_escape(best_fit_sentence(r)) << "</p>\n";
   if (!ctx.warnings.empty()) {
     o << "<h2>Warnings</h2><ul>";
     for (auto& w : ctx.warnings) o << "<li class=\"warn\">" << html_escape(w) << "</li>";
@@ -429,8 +535,9 @@ std::string report_html(const CompareResult& r, const std::vector<FigureRecord>&
     o << "<h2>Matched state" << (r.matched.size() > 1 ? " " + std::to_string(mi) : "") << "</h2>\n<p>"
       << html_escape(sentence) << "</p>\n";
     o << "<h3>Distances</h3>\n" << html_table(distance_table(r, m));
-    o << "<p>95 % percentile bootstrap over particles (B = " << r.options.bootstrap.replicates
-      << "); noise floor = the same distance between two random halves of the experiment.</p>\n";
+    o << "<p>Bias-corrected estimates with 95 % basic bootstrap intervals over particles (B = " << r.options.bootstrap.replicates
+      << "); p and noise floor from a permutation test at the actual sample sizes (P = " << r.options.permutation.permutations
+      << "; noise floor = the 95th percentile of the permuted distances).</p>\n";
     o << "<h3>Structure classes</h3>\n" << html_table(class_table(r, m));
     o << "<h3>F6 per region and packing fractions</h3>\n" << html_table(region_table(r, m));
   }
@@ -464,24 +571,31 @@ std::string summary_text(const CompareResult& r) {
                 r.sim_info.n_frames, r.match.f6_min, r.match.f6_max);
   o << buf;
   o << "crossings   " << r.match.crossings.size() << " (pick " << pick_name(r.options.match.pick) << ")\n";
+  if (!r.best_fit.w1.empty()) {
+    std::snprintf(buf, sizeof buf, "best fit    frame %zu by W1(S6) = %.4g; %zu frame(s) indistinguishable from it%s\n",
+                  r.best_fit.best, r.best_fit.w1[r.best_fit.best], r.best_fit.indistinguishable.size(),
+                  r.matched.empty() || r.best_fit.replicates == 0 ? "" : (r.equal_f6_agrees ? ", the equal-F6 frame among them" : ", NOT the equal-F6 frame"));
+    o << buf;
+  }
   for (const auto& m : r.matched) {
     if (m.outside)
-      std::snprintf(buf, sizeof buf, "NO MATCH    F6_exp outside the trajectory's range; closest frame %zu (%s, F6_sim = %.4f)\n",
-                    m.frame, r.time_text(m.time).c_str(), m.F6);
+      std::snprintf(buf, sizeof buf, "NO MATCH    %s; compared with frame %zu (%s, F6_sim = %.4f)\n",
+                    r.no_match_reason.c_str(), m.frame, r.time_text(m.time).c_str(), m.F6);
     else
       std::snprintf(buf, sizeof buf, "matched     %s%s, frame %zu (%s), F6_sim = %.4f (%+.4f)\n",
                     r.time_text(m.crossing.time).c_str(),
                     std::isfinite(m.crossing.periods) ? (" (" + f("%.1f", m.crossing.periods) + " periods)").c_str() : "",
                     m.frame, r.time_text(m.time).c_str(), m.F6, m.crossing.f6_offset);
     o << buf;
-    auto line = [&](const char* name, const Interval& iv, const NoiseFloor& nf) {
-      std::snprintf(buf, sizeof buf, "  %-16s %10.4g  [%.4g, %.4g]   noise floor %.4g\n", name, iv.value, iv.lo, iv.hi, nf.mean);
+    auto line = [&](const char* name, const Interval& iv, const PermutationTest& pt) {
+      std::snprintf(buf, sizeof buf, "  %-16s %10.4g  [%.4g, %.4g]   p %-8s noise floor %.4g\n", name, iv.estimate, iv.lo,
+                    iv.hi, p_text(pt).c_str(), pt.null_q95);
       o << buf;
     };
-    line("W1(S6)", m.w1_s6, r.nf_w1_s6);
-    line("KS(S6)", m.ks_s6, r.nf_ks_s6);
-    line("JS(W4,Q6)", m.js_q6w4, r.nf_js_q6w4);
-    line("energy(W4,Q6)", m.energy_q6w4, r.nf_energy_q6w4);
+    line("W1(S6)", m.w1_s6, m.p_w1_s6);
+    line("KS(S6)", m.ks_s6, m.p_ks_s6);
+    line("JS(W4,Q6)", m.js_q6w4, m.p_js_q6w4);
+    line("energy(W4,Q6)", m.energy_q6w4, m.p_energy_q6w4);
     std::snprintf(buf, sizeof buf, "  classes exp/sim  HCP %.3f/%.3f  FCC %.3f/%.3f  SH %.3f/%.3f  other %.3f/%.3f\n",
                   r.classes_exp[0], m.classes_sim[0], r.classes_exp[1], m.classes_sim[1], r.classes_exp[2], m.classes_sim[2],
                   r.classes_exp[4], m.classes_sim[4]);

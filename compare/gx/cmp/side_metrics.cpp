@@ -83,6 +83,10 @@ SideFrame side_frame_from_packing(const Packing& p, std::size_t frame_index, con
   out.step = p.step;
   out.time = p.time;
   out.n_total = n;
+  if (auto st = p.observables.find("stage"); st != p.observables.end()) {
+    const double v = st->second;
+    if (v == 0.0 || v == 1.0 || v == 2.0) out.stage = static_cast<int>(v);
+  }
   double sum = 0, sum_cw = 0, sum_bw = 0, sum_core = 0;
   std::size_t n_cw = 0, n_bw = 0, n_core = 0;
   for (std::size_t i = 0; i < n; ++i) {

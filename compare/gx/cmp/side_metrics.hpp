@@ -21,6 +21,7 @@ struct SideFrame {
   std::size_t frame_index = 0;
   int64_t step = 0;
   double time = 0.0;                 // s
+  int stage = -1;                    // protocol stage from the file's "stage" observable (stages.hpp); -1 unknown
   std::vector<double> q6, w4, s6, f6;
   std::vector<int32_t> cls, region;  // StructureClass, RegionBit mask
   std::vector<std::size_t> source_index;  // index in the Packing of each included particle
