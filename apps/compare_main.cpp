@@ -24,6 +24,8 @@
 #include "gx/cli_main.hpp"
 #include "gx/cmp/compare_run.hpp"
 #include "gx/cmp/figures.hpp"
+#include "gx/cmp/inputs.hpp"
+#include "gx/cmp/multi_report.hpp"
 #include "gx/cmp/report.hpp"
 #include "gx/cmp/side_metrics.hpp"
 #include "gx/cmp/synthetic.hpp"
@@ -86,16 +88,117 @@ class TempDir {
   bool committed_ = false;
 };
 
+
+// Everything a comparison run needs besides its inputs.
+struct Run {
+  gx::cmp::CompareOptions co;
+  gx::cmp::FigureOptions fo;
+  gx::cmp::SideOptions so;
+  bool quiet = false;
+  std::string command_line, out_dir, json;
+};
+
+gx::cmp::ReportContext report_context(const Run& run) {
+  gx::cmp::ReportContext ctx;
+  ctx.command_line = run.command_line;
+  ctx.created = gx::utc_now_iso8601();
+  ctx.palette = run.fo.palette;
+  return ctx;
+}
+
+// The committed folder's report.json, also to --json (- for stdout).
+void copy_json(const Run& run) {
+  if (run.json.empty()) return;
+  std::ifstream in(fs::path(run.out_dir) / "report.json", std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  gx::write_whole_file(run.json, text.str());
+}
+
+std::string joined(const std::vector<std::string>& paths) {
+  return paths.size() == 1 ? paths.front() : paths.front() + " (and " + std::to_string(paths.size() - 1) + " more)";
+}
+
+// One experiment, one simulation: the matched figure pairs and the report.
+int run_single(const Run& run, const std::string& exp_path, const std::vector<std::string>& sim_paths) {
+  if (!run.quiet) std::cerr << "compare: " << at() << "reading the experiment " << exp_path << "\n";
+  gx::cmp::SideLoader exp(run.so);
+  exp.load(exp_path);
+  if (!run.quiet) std::cerr << "compare: " << at() << "reading the simulation " << joined(sim_paths) << "\n";
+  gx::cmp::SideLoader sim(run.so);
+  sim.load(sim_paths);
+  if (!run.quiet) std::cerr << "compare: " << at() << "matching and distances (" << sim.frames().size() << " frames)\n";
+  gx::cmp::CompareRun cr(run.co);
+  gx::throw_if_interrupted();
+  cr.compute(exp, sim);
+  gx::throw_if_interrupted();
+  const gx::cmp::CompareResult& r = cr.result();
+
+  TempDir tmp{fs::path(run.out_dir)};
+  if (!run.quiet) std::cerr << "compare: " << at() << "figures\n";
+  gx::cmp::FigureWriter fw(run.fo);
+  fw.write(r, exp, sim, tmp.path().string());
+  gx::cmp::ReportContext ctx = report_context(run);
+  ctx.warnings = r.warnings;
+  for (const auto& w : fw.warnings()) ctx.warnings.push_back(w);
+  if (!run.quiet) std::cerr << "compare: " << at() << "reports\n";
+  gx::throw_if_interrupted();
+  gx::cmp::write_reports(r, fw.figures(), ctx, tmp.path().string());
+  gx::throw_if_interrupted();
+  tmp.commit();
+  copy_json(run);
+  if (!run.quiet) std::cerr << "compare: " << at() << "done\n";
+  for (const auto& w : ctx.warnings) std::cerr << "compare: warning: " << w << "\n";
+  std::cout << gx::cmp::summary_text(r) << "report: " << (fs::path(run.out_dir) / "report.md").string() << "\n";
+  return gx::kExitOk;
+}
+
+// Several experiments or simulations: every pair, a ranking per experiment, the Fig. 9/10 panels.
+// Pairs without a match are reported; the exit code is then 4 unless --allow-outside.
+int run_multi(const Run& run, const gx::cmp::CompareInputs& in) {
+  std::vector<gx::cmp::SideLoader> exps(in.exps.size(), gx::cmp::SideLoader(run.so));
+  std::vector<gx::cmp::SideLoader> sims(in.sims.size(), gx::cmp::SideLoader(run.so));
+  std::vector<const gx::cmp::SideLoader*> pe, ps;
+  for (std::size_t i = 0; i < exps.size(); ++i) {
+    if (!run.quiet) std::cerr << "compare: " << at() << "reading experiment " << in.exps[i] << "\n";
+    exps[i].load(in.exps[i]);
+    pe.push_back(&exps[i]);
+    gx::throw_if_interrupted();
+  }
+  for (std::size_t i = 0; i < sims.size(); ++i) {
+    if (!run.quiet) std::cerr << "compare: " << at() << "reading simulation " << joined(in.sims[i]) << "\n";
+    sims[i].load(in.sims[i]);
+    ps.push_back(&sims[i]);
+    gx::throw_if_interrupted();
+  }
+  gx::cmp::MultiCompare mc(run.co);
+  mc.compute(pe, ps, run.quiet ? nullptr : &std::cerr);
+  gx::throw_if_interrupted();
+  TempDir tmp{fs::path(run.out_dir)};
+  if (!run.quiet) std::cerr << "compare: " << at() << "figures and reports\n";
+  gx::cmp::ReportContext ctx = report_context(run);
+  gx::cmp::write_multi_outputs(mc, pe, ps, run.fo, ctx, tmp.path().string());
+  gx::throw_if_interrupted();
+  tmp.commit();
+  copy_json(run);
+  if (!run.quiet) std::cerr << "compare: " << at() << "done\n";
+  std::cout << gx::cmp::multi_summary_text(mc, pe, ps) << "report: " << (fs::path(run.out_dir) / "report.md").string() << "\n";
+  for (const auto& p : mc.pairs())
+    if (!p.matched) std::cerr << "compare: no match: " << p.no_match_reason << "\n";
+  return mc.all_matched() || run.co.allow_outside ? gx::kExitOk : gx::kExitNoMatch;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   gx::reuse_freed_memory();  // metric phases reuse pages (cli_main.hpp)
   return gx::run_main("compare", [&]() -> int {
     CLI::App app{"Compare an XCT packing with a DEM trajectory at equal F6 (distances, figures, report)"};
-    std::string exp_path, sim_path, out_dir, pick = "first", region = "none", palette = "default", length_unit = "m";
+    std::string out_dir, pick = "first", region = "none", palette = "default", length_unit = "m";
     std::string stage = "vibrating", vibration_start;
     int bootstrap = 200, noise_splits = 10, permutations = 200;
-    std::vector<std::string> sim_paths;
+    std::vector<std::string> exp_args;
+    std::vector<std::vector<std::string>> sim_groups;  // one inner list per --sim
     std::string json;
     gx::CommonOptions common;
     uint64_t seed = 20240611;
@@ -104,9 +207,11 @@ int main(int argc, char** argv) {
     std::string synth_path;
     std::size_t synth_frames = 200, synth_particles = 5000;
     long synth_exp = -1;
-    app.add_option("--exp", exp_path, "experiment: exp.h5 (one frame) or an importable file (dump, xyz, csv)");
-    app.add_option("--sim", sim_paths, "simulation: sim.h5 (T frames), an importable file, a quoted dump pattern "
-                   "('dump.vib.*') or the dump files of one run");
+    app.add_option("--exp", exp_args, "experiment: exp.h5 (one frame) or an importable file (dump, xyz, csv); "
+                   "repeat it, or give a quoted pattern, for several");
+    app.add_option("--sim", sim_groups, "simulation: sim.h5 (T frames), an importable file, a quoted dump pattern "
+                   "('dump.vib.*') or the dump files of one run; repeat it, or give a pattern of .h5 files, for several")
+        ->allow_extra_args(false);
     app.add_option("-o,--output", out_dir, "output folder (written atomically)");
     gx::add_hidden_alias(app, "--out", out_dir);
     app.add_option("--json", json, "also write report.json here (- for stdout)");
@@ -136,9 +241,6 @@ int main(int argc, char** argv) {
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;  // --help; parse errors: exit 2
     if (common.threads > 0) omp_set_num_threads(common.threads);
     gx::catch_interrupts();  // Ctrl-C / SIGTERM: the output folder being built is removed
-    if (!sim_paths.empty())
-      sim_path = sim_paths.size() == 1 ? sim_paths.front()
-                                       : sim_paths.front() + " (and " + std::to_string(sim_paths.size() - 1) + " more)";
 
     if (!synth_path.empty()) {
       gx::cmp::SyntheticOptions so;
@@ -158,11 +260,12 @@ int main(int argc, char** argv) {
                 << synth_path << "\n";
       return gx::kExitOk;
     }
-    if (exp_path.empty() || sim_paths.empty() || out_dir.empty())
+    if (exp_args.empty() || sim_groups.empty() || out_dir.empty())
       throw gx::UsageError("--exp, --sim and -o are required");
+    const gx::cmp::CompareInputs inputs = gx::cmp::group_inputs(exp_args, sim_groups);
     {
-      gx::OutputCheck oc{sim_paths, {json}, {out_dir}};
-      oc.inputs.push_back(exp_path);
+      gx::OutputCheck oc{inputs.exps, {json}, {out_dir}};
+      for (const auto& g : inputs.sims) oc.inputs.insert(oc.inputs.end(), g.begin(), g.end());
       gx::check_outputs(oc);
     }
 
@@ -194,43 +297,8 @@ int main(int argc, char** argv) {
     gx::cmp::SideOptions so;
     so.length_unit = length_unit;
     elapsed_s();
-    if (!common.quiet) std::cerr << "compare: " << at() << "reading the experiment " << exp_path << "\n";
-    gx::cmp::SideLoader exp(so);
-    exp.load(exp_path);
-    if (!common.quiet) std::cerr << "compare: " << at() << "reading the simulation " << sim_path << "\n";
-    gx::cmp::SideLoader sim(so);
-    sim.load(sim_paths);
-    if (!common.quiet) std::cerr << "compare: " << at() << "matching and distances (" << sim.frames().size() << " frames)\n";
-    gx::cmp::CompareRun run(co);
-    gx::throw_if_interrupted();
-    run.compute(exp, sim);
-    gx::throw_if_interrupted();
-    const gx::cmp::CompareResult& r = run.result();
-
-    TempDir tmp{fs::path(out_dir)};
-    if (!common.quiet) std::cerr << "compare: " << at() << "figures\n";
-    gx::cmp::FigureWriter fw(fo);
-    fw.write(r, exp, sim, tmp.path().string());
-    gx::cmp::ReportContext ctx;
-    ctx.command_line = gx::command_line(argc, argv);
-    ctx.created = gx::utc_now_iso8601();
-    ctx.palette = fo.palette;
-    ctx.warnings = r.warnings;
-    for (const auto& w : fw.warnings()) ctx.warnings.push_back(w);
-    if (!common.quiet) std::cerr << "compare: " << at() << "reports\n";
-    gx::throw_if_interrupted();
-    gx::cmp::write_reports(r, fw.figures(), ctx, tmp.path().string());
-    gx::throw_if_interrupted();
-    tmp.commit();
-    if (!json.empty()) {
-      std::ifstream in(fs::path(out_dir) / "report.json", std::ios::binary);
-      std::ostringstream text;
-      text << in.rdbuf();
-      gx::write_whole_file(json, text.str());
-    }
-    if (!common.quiet) std::cerr << "compare: " << at() << "done\n";
-    for (const auto& w : ctx.warnings) std::cerr << "compare: warning: " << w << "\n";
-    std::cout << gx::cmp::summary_text(r) << "report: " << (fs::path(out_dir) / "report.md").string() << "\n";
-    return gx::kExitOk;
+    Run run{co, fo, so, common.quiet, gx::command_line(argc, argv), out_dir, json};
+    if (inputs.exps.size() == 1 && inputs.sims.size() == 1) return run_single(run, inputs.exps.front(), inputs.sims.front());
+    return run_multi(run, inputs);
   });
 }

@@ -12,4 +12,6 @@ cmake --build "$build" -j2
 # Leak checking is off: HDF5 and libgomp keep global state until exit (not a defect of ours).
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:halt_on_error=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+# The coverage study (Coverage.*) with 20 repeats: its memory, not its statistics (checked in CI).
+export GX_COVERAGE_REPEATS=${GX_COVERAGE_REPEATS:-20}
 ctest --test-dir "$build" --output-on-failure -j2 --timeout 1800 "$@"

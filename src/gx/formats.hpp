@@ -33,6 +33,9 @@ Trajectory read_lammps_dump_files(const std::vector<std::string>& files, const R
 // files as the shell expands an unquoted pattern (read_lammps_dump_files).
 Trajectory read_any(const std::vector<std::string>& paths, const ReadOptions& options = {});
 Trajectory read_centres_csv(const std::string& path, const ReadOptions& options = {});
+// The files a quoted pattern names ("runs/*.h5", "dump.%d": wildcards in the file name only),
+// sorted; a path that exists, or has no wildcard, is itself. InputError when nothing matches.
+std::vector<std::string> expand_file_pattern(const std::string& path_or_pattern);
 
 // VTP: one PolyData of points with a `radius` array, velocities, flags and every field/int_field.
 void write_vtp(const std::string& path, const Packing& frame);

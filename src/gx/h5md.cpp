@@ -397,12 +397,36 @@ void dataset_write_row(hid_t dset, hsize_t t, hid_t mem_type, const void* data, 
 // An unfiltered dataset whose stored bytes are fewer than its shape needs is damaged: libhdf5 1.10
 // then copies past its chunk buffer (found by tests/fuzz/fuzz_h5: a chunk of 308 bytes for 312)
 // and returns whatever lies beyond. Refused before the read.
+// Any chunked dataset: libhdf5 allocates one whole chunk to read from it (found by fuzz_h5: a chunk
+// shape mutated to 2 GB), so chunks are bounded first (granxtal writes one frame per chunk; 1 GiB is
+// 4e7 particles' positions).
+constexpr hsize_t kMaxChunkBytes = hsize_t(1) << 30;
+
 void check_stored_size(hid_t dset, const std::vector<hsize_t>& dims, const std::string& name) {
   Handle dcpl(H5Dget_create_plist(dset), H5Pclose);
   Handle type(H5Dget_type(dset), H5Tclose);
-  if (!dcpl.valid() || !type.valid() || H5Pget_nfilters(dcpl) != 0 || H5Tis_variable_str(type) > 0) return;
-  const hsize_t elem = H5Tget_size(type);
+  if (!dcpl.valid() || !type.valid()) return;
+  if (H5Pget_layout(dcpl) == H5D_CHUNKED) {
+    std::vector<hsize_t> chunk(H5S_MAX_RANK);
+    const int rank = H5Pget_chunk(dcpl, H5S_MAX_RANK, chunk.data());
+    long double bytes = static_cast<long double>(H5Tget_size(type));
+    for (int i = 0; i < rank; ++i) bytes *= static_cast<long double>(chunk[i]);
+    if (rank < 0 || bytes > static_cast<long double>(kMaxChunkBytes))
+      throw H5Fail(name + ": chunks of " + std::to_string(static_cast<double>(bytes)) +
+                   " bytes (more than 1 GiB: damaged file)");
+  }
+  // Stored bytes come from the chunk index, which libhdf5 trusts when it allocates the chunk it
+  // reads (fuzz_h5: one 8-byte chunk recorded as 2 GB); no dataset stores more than its file holds.
   const hsize_t stored = H5Dget_storage_size(dset);
+  {
+    Handle file(H5Iget_file_id(dset), H5Fclose);
+    hsize_t file_size = 0;
+    if (file.valid() && H5Fget_filesize(file, &file_size) >= 0 && stored > file_size)
+      throw H5Fail(name + ": " + std::to_string(stored) + " bytes stored in a file of " + std::to_string(file_size) +
+                   " (damaged file)");
+  }
+  if (H5Pget_nfilters(dcpl) != 0 || H5Tis_variable_str(type) > 0) return;
+  const hsize_t elem = H5Tget_size(type);
   hsize_t need = elem;
   for (hsize_t d : dims) need *= d;
   if (H5Pget_layout(dcpl) == H5D_CHUNKED) {

@@ -339,6 +339,10 @@ std::vector<std::string> expand_pattern(const std::string& pattern) {
 
 }  // namespace
 
+std::vector<std::string> expand_file_pattern(const std::string& path_or_pattern) {
+  return is_pattern(path_or_pattern) ? expand_pattern(path_or_pattern) : std::vector<std::string>{path_or_pattern};
+}
+
 Trajectory read_lammps_dump(const std::string& path_or_pattern, const ReadOptions& options) {
   if (is_pattern(path_or_pattern)) return read_lammps_dump_files(expand_pattern(path_or_pattern), options, path_or_pattern);
   return read_lammps_dump_files({path_or_pattern}, options, path_or_pattern);

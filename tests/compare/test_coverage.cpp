@@ -9,7 +9,8 @@
 // Checks: where the population distance exceeds the permutation noise floor, the 95 % interval
 // covers it in 90-99 % of repeats; under "same distribution" the p-values are uniform (one-sample
 // KS test, p > 0.01). The measured table is printed (docs/compare.md quotes it).
-// GX_COVERAGE_REPEATS overrides R (default 400, the minimum).
+// GX_COVERAGE_REPEATS overrides R (default 400). Below 400 the table is printed but not checked
+// (too few repeats to tell 0.90 from 0.95): tools/sanitize.sh runs it that way, for memory errors.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -21,8 +22,11 @@
 #include <string>
 #include <vector>
 
+#include <map>
 #include <memory>
+#include <utility>
 
+#include "gx/ana/histogram.hpp"
 #include "gx/cmp/ana_bridge.hpp"
 #include "gx/cmp/best_fit.hpp"
 #include "gx/cmp/bootstrap.hpp"
@@ -142,13 +146,13 @@ struct Tally {
 };
 
 template <class T>
-Tally run_case(const Case<T>& c, std::size_t n, int R, uint64_t seed) {
+Tally run_case(const Case<T>& c, std::size_t n, int R, uint64_t seed, int permutations) {
   Tally t;
   t.truth = c.distance(c.support_a, c.support_b);
   std::mt19937_64 g(seed);
   BootstrapOptions bo;  // compare's defaults: B = 200, level 0.95
   PermutationOptions po;
-  po.permutations = 100;
+  po.permutations = permutations;
   for (int r = 0; r < R; ++r) {
     std::vector<T> a = draw(c.support_a, n, g), b = draw(c.support_b, n, g);
     std::vector<T> pooled = a;
@@ -182,7 +186,7 @@ Tally run_case(const Case<T>& c, std::size_t n, int R, uint64_t seed) {
 
 // One-sample KS test of uniformity of p-values (permutation p-values are discrete, multiples of
 // 1/(P+1): compared with the uniform law on those values, mid-step).
-double uniformity_p(std::vector<double> p) {
+double uniformity_p(std::vector<double> p, double step) {
   std::sort(p.begin(), p.end());
   const double n = static_cast<double>(p.size());
   double d = 0;
@@ -190,25 +194,26 @@ double uniformity_p(std::vector<double> p) {
     d = std::max(d, std::fabs((i + 1) / n - p[i]));
     d = std::max(d, std::fabs(p[i] - i / n));
   }
-  // p-values live on a grid of 1/101: allow half a step of discreteness.
-  d = std::max(0.0, d - 0.5 / 101.0);
+  // p-values live on a grid of 1/(P+1): allow half a step of discreteness.
+  d = std::max(0.0, d - 0.5 * step);
   return kolmogorov_q((std::sqrt(n) + 0.12 + 0.11 / std::sqrt(n)) * d);
 }
 
 template <class T>
-void study(const std::vector<Case<T>>& cases, const std::vector<std::size_t>& sizes) {
+void study(const std::vector<Case<T>>& cases, const std::vector<std::size_t>& sizes, int permutations) {
   const int R = repeats();
   std::printf("| distance | n | repeats | population | mean plug-in | mean estimate | noise floor (null 95 %%) | "
               "coverage normal-bc | basic | percentile | p-uniformity (KS p) |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
   uint64_t seed = 1;
   for (const auto& c : cases) {
     for (std::size_t n : sizes) {
-      const Tally t = run_case(c, n, R, seed++);
+      const Tally t = run_case(c, n, R, seed++, permutations);
       std::printf("| %s | %zu | %d | %.5f | %.5f | %.5f | %.5f | %.3f | %.3f | %.3f | %.3f |\n", c.name.c_str(), n, R, t.truth,
                   t.mean_plugin, t.mean_est, t.floor, t.covered, t.covered_basic, t.covered_pct,
-                  t.truth == 0 ? uniformity_p(t.p_values) : std::nan(""));
+                  t.truth == 0 ? uniformity_p(t.p_values, 1.0 / (permutations + 1)) : std::nan(""));
+      if (R < 400) continue;  // too few repeats to check (see the header)
       if (t.truth == 0) {
-        EXPECT_GT(uniformity_p(t.p_values), 0.01) << c.name << " n=" << n << ": p-values not uniform under the null";
+        EXPECT_GT(uniformity_p(t.p_values, 1.0 / (permutations + 1)), 0.01) << c.name << " n=" << n << ": p-values not uniform under the null";
       } else if (t.truth > t.floor) {
         EXPECT_GE(t.covered, 0.90) << c.name << " n=" << n;
         EXPECT_LE(t.covered, 0.99) << c.name << " n=" << n;
@@ -243,8 +248,80 @@ TEST(Coverage, S6LikeW1AndKs) {
       {"KS(S6) p .55/.60", ks, a, binomial_support(0.60), fk},
       {"KS(S6) p .55/.70", ks, a, binomial_support(0.70), fk},
   };
-  study(cases, {300, 1000, 5000});
+  study(cases, {300, 1000, 5000}, 100);
 }
+
+// The exact energy V-statistic of resamples from multiplicities over the pooled supports: the
+// sample's points are support points, so E = 2 sum wa_i wb_j D_ij - sum wa wa D - sum wb wb D with
+// D the support distance matrix (O(M^2) per resample whatever n; checked equal to energy_distance).
+struct SupportEnergy {
+  std::vector<Point2> pts;
+  std::map<std::pair<double, double>, std::size_t> index;
+  std::vector<double> dist;  // M x M
+  SupportEnergy(const std::vector<Point2>& a, const std::vector<Point2>& b) {
+    for (const auto* s : {&a, &b})
+      for (const Point2& p : *s)
+        if (index.emplace(std::make_pair(p[0], p[1]), pts.size()).second) pts.push_back(p);
+    const std::size_t m = pts.size();
+    dist.resize(m * m);
+    for (std::size_t i = 0; i < m; ++i)
+      for (std::size_t j = 0; j < m; ++j) dist[i * m + j] = std::hypot(pts[i][0] - pts[j][0], pts[i][1] - pts[j][1]);
+  }
+  // Support index of every element of a sample (looked up once per sample, not per resample).
+  std::vector<std::size_t> support_of(const std::vector<Point2>& sample) const {
+    std::vector<std::size_t> k(sample.size());
+    for (std::size_t i = 0; i < sample.size(); ++i) k[i] = index.at({sample[i][0], sample[i][1]});
+    return k;
+  }
+  std::vector<double> weights(const std::vector<std::size_t>& support, const IndexList& idx) const {
+    std::vector<double> w(pts.size(), 0.0);
+    for (auto i : idx) w[support[i]] += 1.0 / static_cast<double>(idx.size());
+    return w;
+  }
+  double energy(const std::vector<double>& wa, const std::vector<double>& wb) const {
+    const std::size_t m = pts.size();
+    std::vector<std::size_t> na, nb;  // support points present in each resample
+    for (std::size_t i = 0; i < m; ++i) {
+      if (wa[i] > 0) na.push_back(i);
+      if (wb[i] > 0) nb.push_back(i);
+    }
+    auto sum = [&](const std::vector<std::size_t>& u, const std::vector<double>& wu, const std::vector<std::size_t>& v,
+                   const std::vector<double>& wv) {
+      double t = 0;
+      for (auto i : u) {
+        const double* d = &dist[i * m];
+        double r = 0;
+        for (auto j : v) r += wv[j] * d[j];
+        t += wu[i] * r;
+      }
+      return t;
+    };
+    return 2 * sum(na, wa, nb, wb) - sum(na, wa, na, wa) - sum(nb, wb, nb, wb);
+  }
+  // Each support point's kernel deposit on compare's (W-hat4, Q6) grid (Density2D of one point),
+  // sparse; a resample's density is the weighted sum (js_divergence normalises it).
+  std::vector<std::vector<std::pair<std::size_t, double>>> kernels;
+  void make_kernels() {
+    const DensityGrid g;
+    for (const Point2& p : pts) {
+      gx::ana::Density2D d(g.w4_lo, g.w4_hi, g.nx, g.q6_lo, g.q6_hi, g.ny, g.h_w4, g.h_q6);
+      d.add(p[0], p[1]);
+      const std::vector<double> v = d.probability();
+      const double mass = d.mass_in_window();  // the raw deposit, as a sample's density sums it
+      kernels.emplace_back();
+      for (std::size_t c = 0; c < v.size(); ++c)
+        if (v[c] > 0) kernels.back().push_back({c, v[c] * mass});
+    }
+  }
+  std::vector<double> density(const std::vector<double>& w) const {
+    const DensityGrid g;
+    std::vector<double> out(static_cast<std::size_t>(g.nx) * g.ny, 0.0);
+    for (std::size_t k = 0; k < w.size(); ++k)
+      if (w[k] > 0)
+        for (const auto& [c, v] : kernels[k]) out[c] += w[k] * v;
+    return out;
+  }
+};
 
 TEST(Coverage, Q6W4LikeJsAndEnergy) {
   const auto a = gauss_support(0.00, 0.40, 0.03, 0.05, 11);
@@ -253,15 +330,43 @@ TEST(Coverage, Q6W4LikeJsAndEnergy) {
   const auto far = gauss_support(-0.03, 0.48, 0.03, 0.05, 13);
   auto js = [](const std::vector<Point2>& x, const std::vector<Point2>& y) { return js_divergence(dens(x), dens(y)); };
   EnergyOptions eo;
-  eo.max_pairs = 1.0e6;  // compare's bootstrap setting (1000-point subsamples)
+  eo.max_pairs = 1.0e6;  // compare's bootstrap setting (exact up to 1000 x 1000 points)
   auto energy = [eo](const std::vector<Point2>& x, const std::vector<Point2>& y) { return energy_distance(x, y, eo); };
-  std::vector<Case<Point2>> cases = {
-      {"JS(W4,Q6) same", js, a, same},
-      {"JS(W4,Q6) near", js, a, near},
-      {"JS(W4,Q6) far", js, a, far},
-      {"energy(W4,Q6) same", energy, a, same},
-      {"energy(W4,Q6) near", energy, a, near},
-      {"energy(W4,Q6) far", energy, a, far},
+  auto fast_energy = [](const std::vector<Point2>& s1, const std::vector<Point2>& s2) {
+    std::vector<Point2> all = s1;
+    all.insert(all.end(), s2.begin(), s2.end());
+    auto se = std::make_shared<SupportEnergy>(all, std::vector<Point2>{});
+    return Statistic([se, k1 = se->support_of(s1), k2 = se->support_of(s2)](const IndexList& ia, const IndexList& ib) {
+      return se->energy(se->weights(k1, ia), se->weights(k2, ib));
+    });
   };
-  study(cases, {300, 1000});
+  // JS of resamples: compare's Density2D with each distinct support point added once, weighted by
+  // its multiplicity (O(M) kernels per resample instead of O(n)).
+  auto fast_js = [](const std::vector<Point2>& s1, const std::vector<Point2>& s2) {
+    std::vector<Point2> all = s1;
+    all.insert(all.end(), s2.begin(), s2.end());
+    auto se = std::make_shared<SupportEnergy>(all, std::vector<Point2>{});
+    se->make_kernels();
+    return Statistic([se, k1 = se->support_of(s1), k2 = se->support_of(s2)](const IndexList& ia, const IndexList& ib) {
+      return js_divergence(se->density(se->weights(k1, ia)), se->density(se->weights(k2, ib)));
+    });
+  };
+  {  // the fast statistics equal the production ones
+    std::mt19937_64 g(6);
+    const auto x = draw(a, 200, g), y = draw(near, 150, g);
+    IndexList ix(200), iy(150);
+    for (std::size_t i = 0; i < 200; ++i) ix[i] = (i * 7) % 200;
+    for (std::size_t i = 0; i < 150; ++i) iy[i] = (i * 11) % 150;
+    ASSERT_NEAR(fast_energy(x, y)(ix, iy), energy_distance_exact(pick(x, ix), pick(y, iy)), 1e-12);
+    ASSERT_NEAR(fast_js(x, y)(ix, iy), js(pick(x, ix), pick(y, iy)), 1e-9);
+  }
+  std::vector<Case<Point2>> cases = {
+      {"JS(W4,Q6) same", js, a, same, fast_js},
+      {"JS(W4,Q6) near", js, a, near, fast_js},
+      {"JS(W4,Q6) far", js, a, far, fast_js},
+      {"energy(W4,Q6) same", energy, a, same, fast_energy},
+      {"energy(W4,Q6) near", energy, a, near, fast_energy},
+      {"energy(W4,Q6) far", energy, a, far, fast_energy},
+  };
+  study(cases, {300, 1000, 5000}, 50);  // P = 50: enough for uniformity, half the cost of the 2D statistics
 }

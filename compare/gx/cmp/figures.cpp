@@ -1,4 +1,5 @@
 #include "gx/cmp/figures.hpp"
+#include "gx/cmp/gnuplot_figure.hpp"
 #include "gx/interrupt.hpp"
 
 #include <algorithm>
@@ -15,83 +16,6 @@
 namespace gx::cmp {
 namespace {
 
-struct Terminals {
-  std::string png = "pngcairo", pdf = "pdfcairo";  // empty pdf: none
-  bool gnuplot = true;
-};
-
-Terminals probe_terminals(const std::string& gnuplot) {
-  Terminals t;
-  const std::string cmd = gnuplot + " -e 'set terminal' 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) {
-    t.gnuplot = false;
-    return t;
-  }
-  std::string out;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int rc = ::pclose(p);
-  if (rc != 0 && out.find("terminal") == std::string::npos) {
-    t.gnuplot = false;
-    return t;
-  }
-  auto has = [&](const std::string& name) {
-    std::istringstream is(out);
-    std::string line;
-    while (std::getline(is, line)) {
-      std::istringstream ls(line);
-      std::string first;
-      ls >> first;
-      if (first == name) return true;
-    }
-    return false;
-  };
-  t.png = has("pngcairo") ? "pngcairo" : (has("png") ? "png" : "");
-  t.pdf = has("pdfcairo") ? "pdfcairo" : "";
-  if (t.png.empty() && t.pdf.empty()) t.gnuplot = false;
-  return t;
-}
-
-// Colours.
-struct Colours {
-  std::string exp = "#000000", sim = "#0072B2";
-  std::string cls[kNumClassBins];  // HCP, FCC, surface hexagon, BCC, other
-  std::string palette;             // gnuplot `set palette` command
-};
-
-const char* kViridis =
-    "set palette defined (0 '#440154', 0.125 '#472c7a', 0.25 '#3b518b', 0.375 '#2c718e', 0.5 '#21908d', "
-    "0.625 '#27ad81', 0.75 '#5cc863', 0.875 '#aadc32', 1 '#fde725')";
-const char* kRainbow =
-    "set palette defined (0 '#00008f', 0.125 '#0000ff', 0.375 '#00ffff', 0.625 '#ffff00', 0.875 '#ff0000', 1 '#800000')";
-
-Colours colours_for(Palette p) {
-  Colours c;
-  if (p == Palette::colour_blind) {
-    // Okabe & Ito (2008): vermillion, blue, bluish green, reddish purple, yellow.
-    const char* cb[kNumClassBins] = {"#D55E00", "#0072B2", "#009E73", "#CC79A7", "#F0E442"};
-    for (int i = 0; i < kNumClassBins; ++i) c.cls[i] = cb[i];
-    c.exp = "#000000";
-    c.sim = "#E69F00";
-    c.palette = kViridis;
-  } else {
-    const char* std_cls[kNumClassBins] = {"#E41A1C", "#1F5FBF", "#2CA02C", "#8E44AD", "#F2D21B"};
-    for (int i = 0; i < kNumClassBins; ++i) c.cls[i] = std_cls[i];
-    if (p == Palette::paper) {
-      c.exp = "#D62728";
-      c.sim = "#1F5FBF";
-      c.palette = kRainbow;
-    } else {
-      c.exp = "#000000";
-      c.sim = "#21908D";
-      c.palette = kViridis;
-    }
-  }
-  return c;
-}
-
 int class_bin(int32_t c) {
   if (c == gx::ana::kClassHCP) return 0;
   if (c == gx::ana::kClassFCC) return 1;
@@ -100,84 +24,7 @@ int class_bin(int32_t c) {
   return 4;
 }
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "NaN";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
-class Writer {
- public:
-  Writer(std::string dir, const Terminals& t, const FigureOptions& o, const Colours& c)
-      : dir_(std::move(dir)), term_(t), opt_(o), col_(c) {}
-
-  std::ofstream open(FigureRecord& rec, const std::string& file) {
-    rec.files.push_back(file);
-    std::ofstream f(dir_ + "/" + file);
-    if (!f) throw Error("cannot write " + dir_ + "/" + file);
-    f.precision(10);
-    return f;
-  }
-
-  // Writes NAME.gp around `body` (the plotting commands, run once per output format) and renders.
-  void script(FigureRecord& rec, int w, int h, const std::string& setup, const std::string& body) {
-    const std::string gp = rec.name + ".gp";
-    {
-      std::ofstream f = open(rec, gp);
-      f << "# granxtal compare: " << rec.title << "\n"
-        << "# Restyle freely and re-run in this folder: gnuplot " << gp << "\n"
-        << "# Data: " << rec.name << "*.dat (columns named in each file's header).\n"
-        << "reset\n" << col_.palette << "\n"
-        << "exp_colour = '" << col_.exp << "'\nsim_colour = '" << col_.sim << "'\n";
-      for (int i = 0; i < kNumClassBins; ++i) f << "class_colour_" << i << " = '" << col_.cls[i] << "'\n";
-      f << setup << "\n";
-      std::string formats;
-      if (!term_.png.empty()) formats += "png";
-      if (!term_.pdf.empty()) formats += formats.empty() ? "pdf" : " pdf";
-      f << "do for [fmt in \"" << formats << "\"] {\n"
-        << "  if (fmt eq \"png\") {\n"
-        << "    set terminal " << (term_.png.empty() ? "pngcairo" : term_.png) << " size " << w << "," << h
-        << (term_.png == "pngcairo" ? " enhanced font 'Sans,11'" : "") << "\n"
-        << "    set output '" << rec.name << ".png'\n"
-        << "  } else {\n"
-        << "    set terminal pdfcairo size " << num(w / 100.0) << "in," << num(h / 100.0)
-        << "in enhanced font 'Sans,8'\n"
-        << "    set output '" << rec.name << ".pdf'\n"
-        << "  }\n"
-        << body << "\n"
-        << "  set output\n"
-        << "}\n";
-    }
-    if (!opt_.render || !term_.gnuplot) {
-      rec.note = opt_.render ? "gnuplot not found: data and script written, not rendered" : "not rendered (--no-figures)";
-      return;
-    }
-    const std::string log = dir_ + "/" + rec.name + ".log";
-    const std::string cmd = "cd '" + dir_ + "' && " + opt_.gnuplot + " " + gp + " > '" + rec.name + ".log' 2>&1";
-    const int rc = run_shell(cmd);  // Ctrl-C / SIGTERM reach compare while gnuplot runs
-    struct stat st {};
-    const bool png_ok = !term_.png.empty() && ::stat((dir_ + "/" + rec.name + ".png").c_str(), &st) == 0 && st.st_size > 0;
-    const bool pdf_ok = !term_.pdf.empty() && ::stat((dir_ + "/" + rec.name + ".pdf").c_str(), &st) == 0 && st.st_size > 0;
-    if (png_ok) rec.png = rec.name + ".png";
-    if (pdf_ok) rec.pdf = rec.name + ".pdf";
-    if (rc == 0 && png_ok) {
-      std::remove(log.c_str());
-      if (term_.pdf.empty()) rec.note = "no pdfcairo terminal: PNG only";
-    } else {
-      rec.files.push_back(rec.name + ".log");
-      rec.note = "gnuplot failed (see " + rec.name + ".log)";
-    }
-  }
-
-  const Colours& colours() const { return col_; }
-
- private:
-  std::string dir_;
-  Terminals term_;
-  FigureOptions opt_;
-  Colours col_;
-};
+std::string num(double v) { return gp_num(v); }
 
 std::string matched_suffix(std::size_t i, std::size_t n) { return n > 1 ? "_m" + std::to_string(i) : ""; }
 
@@ -232,29 +79,13 @@ SideView side_view(const Packing& p, const SideFrame& f) {
 
 }  // namespace
 
-Palette parse_palette(const std::string& text) {
-  if (text == "default") return Palette::standard;
-  if (text == "paper") return Palette::paper;
-  if (text == "cb") return Palette::colour_blind;
-  throw UsageError("--palette must be default, paper or cb (got '" + text + "')");
-}
-
-const char* palette_name(Palette p) {
-  switch (p) {
-    case Palette::standard: return "default";
-    case Palette::paper: return "paper";
-    case Palette::colour_blind: return "cb";
-  }
-  return "?";
-}
-
 void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const SideLoader& sim, const std::string& dir) {
   figures_.clear();
   warnings_.clear();
   Terminals term;
   if (options_.render) term = probe_terminals(options_.gnuplot);
   if (options_.render && !term.gnuplot) warnings_.push_back("gnuplot not found: figures are written as data and scripts only");
-  Writer w(dir, term, options_, colours_for(options_.palette));
+  GnuplotWriter w(dir, term, options_, colours_for(options_.palette));
   const SideFrame& E = exp.frames().front();
   const double nan = std::nan("");
   // Time axes are vibration periods from the vibration's start when the frequency is known.

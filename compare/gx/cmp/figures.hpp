@@ -16,26 +16,9 @@
 #include <vector>
 
 #include "gx/cmp/compare_run.hpp"
+#include "gx/cmp/gnuplot_figure.hpp"
 
 namespace gx::cmp {
-
-enum class Palette { standard, paper, colour_blind };
-Palette parse_palette(const std::string& text);  // default|paper|cb; UsageError otherwise
-const char* palette_name(Palette p);
-
-struct FigureOptions {
-  Palette palette = Palette::standard;
-  bool render = true;               // false: write .dat and .gp only
-  std::string gnuplot = "gnuplot";  // executable
-};
-
-struct FigureRecord {
-  std::string name;                // file stem, e.g. "fig2_s6_hist"
-  std::string title;               // one line
-  std::vector<std::string> files;  // data and script files written (relative to the folder)
-  std::string png, pdf;            // rendered files (empty when not rendered)
-  std::string note;                // why something is missing
-};
 
 // Writes every figure of `result` into `dir` (which exists). Never throws for a rendering failure:
 // it is recorded in the note and as a warning.

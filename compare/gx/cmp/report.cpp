@@ -1,4 +1,5 @@
 #include "gx/cmp/report.hpp"
+#include "gx/cmp/report_text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,14 +17,7 @@ using nlohmann::json;
 
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-std::string f(const char* fmt, double v) {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
-}
-
-// A distance: value = the bias-corrected estimate, [ci_lo, ci_hi] its basic bootstrap interval
+// A distance: value = the bias-corrected estimate, [ci_lo, ci_hi] its normal bootstrap interval
 // (docs/compare.md), p_value and null_q95 from the permutation test at the actual sizes.
 json interval_json(const Interval& iv, const PermutationTest* t = nullptr) {
   json j = {{"value", num(iv.estimate)}, {"plug_in", num(iv.value)}, {"ci_lo", num(iv.lo)}, {"ci_hi", num(iv.hi)},
@@ -98,39 +92,6 @@ std::string p_text(const PermutationTest& t) {
   return (t.p_value <= 1.0 / (t.permutations + 1) + 1e-12 ? "< " + f("%.2g", 1.5 / (t.permutations + 1)) : f("%.3g", t.p_value));
 }
 
-std::string html_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '&': o += "&amp;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
-    }
-  }
-  return o;
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  if (!out) throw Error("cannot write " + path);
-}
-
-// Tables shared by the markdown and HTML reports (markdown syntax; the HTML converts it).
-struct Table {
-  std::vector<std::string> head;
-  std::vector<std::vector<std::string>> rows;
-};
-
 Table distance_table(const CompareResult& r, const MatchedState& m) {
   (void)r;
   Table t{{"distance", "estimate [95 % CI]", "plug-in", "p (permutation)", "noise floor (null 95 %)", "note"}, {}};
@@ -170,35 +131,6 @@ Table region_table(const CompareResult& r, const MatchedState& m) {
   t.rows.push_back({"mean Voronoi packing fraction", f("%.4f", mean_of(r.phi_exp.voronoi)), f("%.4f", mean_of(m.phi_sim.voronoi)),
                     f("%+.4f", mean_of(m.phi_sim.voronoi) - mean_of(r.phi_exp.voronoi))});
   return t;
-}
-
-std::string md_table(const Table& t) {
-  std::ostringstream o;
-  o << "|";
-  for (auto& h : t.head) o << ' ' << h << " |";
-  o << "\n|";
-  for (std::size_t i = 0; i < t.head.size(); ++i) o << "---|";
-  o << "\n";
-  for (auto& row : t.rows) {
-    o << "|";
-    for (auto& c : row) o << ' ' << c << " |";
-    o << "\n";
-  }
-  return o.str();
-}
-
-std::string html_table(const Table& t) {
-  std::ostringstream o;
-  o << "<table><tr>";
-  for (auto& h : t.head) o << "<th>" << html_escape(h) << "</th>";
-  o << "</tr>\n";
-  for (auto& row : t.rows) {
-    o << "<tr>";
-    for (auto& c : row) o << "<td>" << html_escape(c) << "</td>";
-    o << "</tr>\n";
-  }
-  o << "</table>\n";
-  return o.str();
 }
 
 std::string match_sentence(const CompareResult& r, const MatchedState& m) {
