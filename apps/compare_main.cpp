@@ -202,7 +202,7 @@ int main(int argc, char** argv) {
     std::string json;
     gx::CommonOptions common;
     uint64_t seed = 20240611;
-    bool allow_outside = false, no_figures = false, units_d = false;
+    bool allow_outside = false, no_figures = false, units_d = false, force = false;
     double frequency = 0.0, timestep = 0.0;
     std::string synth_path;
     std::size_t synth_frames = 200, synth_particles = 5000;
@@ -224,9 +224,10 @@ int main(int argc, char** argv) {
     app.add_option("--bootstrap", bootstrap, "bootstrap replicates B for the intervals (0: none)")->capture_default_str()->check(CLI::Range(0, 100000));
     app.add_option("--permutations", permutations, "permutations P of the tests of \"same distribution\" (0: none)")->capture_default_str()->check(CLI::Range(0, 100000));
     app.add_option("--noise-splits", noise_splits, "random half splits of the experiment for the noise floor")->capture_default_str()->check(CLI::Range(1, 10000));
-    app.add_option("--palette", palette, "colours: default (viridis) | paper | cb (Okabe-Ito classes)")->capture_default_str();
+    app.add_option("--palette", palette, "colours: default (colour-blind safe: viridis, Okabe-Ito classes) | paper (rainbow) | cb (default with an orange simulation)")->capture_default_str();
     app.add_flag("--no-figures", no_figures, "write figure data and scripts but do not run gnuplot");
     app.add_option("--seed", seed, "seed of the bootstrap, the noise floor and the subsampling")->capture_default_str();
+    app.add_flag("--force", force, "compare an experiment and a simulation in different containers (shape, or radius > 2 % apart in units of d)");
     app.add_flag("--units-d", units_d, "compare sides whose length units or diameters disagree in units of d");
     app.add_option("--frequency", frequency, "vibration frequency in Hz for the period count (default: from the simulation's parameters)");
     app.add_option("--timestep", timestep, "simulation time step in s: time = step * DT (for dumps, which carry steps only)")->check(CLI::NonNegativeNumber);
@@ -277,6 +278,7 @@ int main(int argc, char** argv) {
     if (!vibration_start.empty()) co.vibration_start = gx::cmp::parse_vibration_start(vibration_start);
     co.allow_outside = allow_outside;
     co.units_d = units_d;
+    co.force = force;
     co.timestep = timestep;
     co.bootstrap.replicates = bootstrap;
     co.bootstrap.seed = seed;

@@ -102,5 +102,21 @@ rc=$?
 [ $rc = 0 ] || { echo "FAIL: different diameters exit $rc: $(tail -n 1 "$S/stderr")"; fail=1; }
 grep -q "diameters differ" "$S/stderr" || { echo "FAIL: no diameter warning"; fail=1; }
 grep -q "diameters differ" "$S/out/report.md" || { echo "FAIL: diameter warning not in the report"; fail=1; }
+# Different containers (demsim cylinders of 12 and 14 mm for the same beads): exit 3 naming both
+# files, unless --force, which compares them with the warning first in the report.
+B=$(dirname "$C")
+for D in 0.012 0.014; do
+  "$B/demsim" run --set particles.count=200 --set container.diameter=$D --set material.stiffness_scale=0.001 \
+    --set vibration.periods=4 --set output.every_periods=2 --set relax.max_time=0.05 -q -o "$S/cyl_$D.h5" ||
+    { echo "FAIL: demsim D=$D"; fail=1; }
+done
+"$B/gx-convert" "$S/cyl_0.014.h5" --frame 2 -o "$S/exp14.h5" -q
+expect 3 "cyl_0.012.h5: different containers: cylinder radius" -- --exp "$S/exp14.h5" --sim "$S/cyl_0.012.h5" --stage any
+grep -q "exp14.h5 and .*cyl_0.012.h5" "$S/stderr" || { echo "FAIL: the refusal does not name both files: $(cat "$S/stderr")"; fail=1; }
+rm -rf "$S/out"
+"$C" -o "$S/out" --exp "$S/exp14.h5" --sim "$S/cyl_0.012.h5" --stage any --allow-outside --force --no-figures --bootstrap 0 \
+  > /dev/null 2> "$S/stderr" || { echo "FAIL: --force exit $?: $(tail -n 1 "$S/stderr")"; fail=1; }
+grep -m1 -A3 "## Warnings" "$S/out/report.md" | grep -q "FORCED: different containers" ||
+  { echo "FAIL: the report does not start its warnings with the forced container mismatch"; fail=1; }
 [ $fail = 0 ] && echo "compare_bad_input: OK"
 exit $fail

@@ -236,6 +236,29 @@ void CompareRun::assess_voronoi(MatchedState& m, const std::vector<double>& exp,
   m.ks_phi = assess(exp.size(), sim.size(), ks, options_.bootstrap, po);
 }
 
+void CompareRun::check_containers(CompareResult& r, const SideInfo& e, const SideInfo& s) const {
+  using K = Container::Kind;
+  const Container& a = e.geometry;
+  const Container& b = s.geometry;
+  std::string problem;
+  // A dump's or a text file's box is the simulation domain, not a container: shapes are compared
+  // only between files that declare their container (.h5).
+  const bool declared = e.format == "h5md" && s.format == "h5md";
+  if (declared && a.kind != b.kind && a.kind != K::none && b.kind != K::none) {
+    problem = "different containers: the experiment's is " + e.container + ", the simulation's " + s.container;
+  } else if (a.kind == K::cylinder && b.kind == K::cylinder && r.d_exp > 0 && r.d_sim > 0) {
+    // In units of each side's particle diameter, so that units do not matter.
+    const double ra = a.cylinder.radius / r.d_exp, rb = b.cylinder.radius / r.d_sim;
+    const double rel = std::fabs(ra - rb) / std::min(ra, rb);
+    if (rel > options_.container_tolerance)
+      problem = fmt("different containers: cylinder radius %.4g d (experiment) against %.4g d (simulation), %.1f %% apart",
+                    ra, rb, 100 * rel) + " (" + e.container + " vs " + s.container + ")";
+  }
+  if (problem.empty()) return;
+  if (!options_.force) throw InputError(e.path + " and " + s.path, problem + "; pass --force to compare them anyway");
+  r.warnings.insert(r.warnings.begin(), "FORCED: " + problem + " (--force)");
+}
+
 void CompareRun::match_global(CompareResult& r, const MatchOptions& mo, double target) const {
   const StageTimeline& w = r.stages;
   F6Matcher all(mo);
@@ -351,6 +374,8 @@ void CompareRun::compute(const SideLoader& exp, const SideLoader& sim) {
                                "continuing in units of d",
                                r.d_exp, r.d_sim, ratio));
   }
+
+  check_containers(r, exp.info(), sim.info());
 
   const SideFrame& E = exp.frames().front();
   r.f6_exp = region_f6(E);

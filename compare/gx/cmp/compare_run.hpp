@@ -37,6 +37,8 @@ struct CompareOptions {
   bool units_d = false;             // compare sides whose length units disagree in units of d
   double diameter_tolerance = 0.01; // relative diameter difference above which a warning is issued
   double diameter_ratio_max = 5.0;  // larger ratios (same units) mean mismatched units: InputError
+  double container_tolerance = 0.02;  // relative cylinder-radius difference (in units of d) refused
+  bool force = false;               // compare different containers anyway (a warning at the top)
   BootstrapOptions bootstrap;       // B, level, seed (also seeds the noise-floor splits)
   PermutationOptions permutation;   // P and seed of the permutation tests (bootstrap.hpp)
   int per_frame_permutations = 200; // P of every frame's W1(S6)/KS(S6) tests (0: none)
@@ -162,6 +164,9 @@ class CompareRun {
   // F6 crossings in the stage window, and over every frame; the no-match reason (NoMatchError
   // unless allow_outside).
   void match_global(CompareResult& r, const MatchOptions& mo, double target) const;
+  // Different container shapes, or cylinder radii (in units of d) more than container_tolerance
+  // apart: InputError naming both files, unless force (then a warning first in the report).
+  void check_containers(CompareResult& r, const SideInfo& exp, const SideInfo& sim) const;
   // Intervals and permutation tests of the matched state's distances (S6, (W4, Q6), classes).
   void assess_distributions(MatchedState& m, const SideFrame& E, const SideFrame& S) const;
   void find_best_fit(CompareResult& r, const SideFrame& E, const std::vector<SideFrame>& frames) const;

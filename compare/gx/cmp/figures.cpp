@@ -132,9 +132,9 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
          << "       '" << rec.name << "_match.dat' u 1:($5==1?$2:NaN) w p pt 6 ps 2.5 lw 2 lc rgb '#D55E00' t 'matched (interpolated)', \\\n"
          << "       '' u 3:($5==1?$4:NaN) w p pt 2 ps 2 lw 2 lc rgb '#D55E00' t 'nearest stored frame'\n"
          << "  set title 'F_6(t) per region (dashed: experiment)'\n"
-         << "  plot '" << rec.name << ".dat' u 9:5 w l lw 2 lc rgb '#E41A1C' t 'CW', '' u 9:6 w l lw 2 lc rgb '#1F5FBF' t 'BW', \\\n"
-         << "       '' u 9:7 w l lw 2 lc rgb '#2CA02C' t 'core', F6_exp_cw w l dt 2 lc rgb '#E41A1C' notitle, \\\n"
-         << "       F6_exp_bw w l dt 2 lc rgb '#1F5FBF' notitle, F6_exp_core w l dt 2 lc rgb '#2CA02C' notitle\n"
+         << "  plot '" << rec.name << ".dat' u 9:5 w l lw 2 lc rgb '#D55E00' t 'CW', '' u 9:6 w l lw 2 lc rgb '#0072B2' t 'BW', \\\n"
+         << "       '' u 9:7 w l lw 2 lc rgb '#009E73' t 'core', F6_exp_cw w l dt 2 lc rgb '#D55E00' notitle, \\\n"
+         << "       F6_exp_bw w l dt 2 lc rgb '#0072B2' notitle, F6_exp_core w l dt 2 lc rgb '#009E73' notitle\n"
          << "  unset multiplot\n";
     w.script(rec, 1400, 560, setup.str(), body.str());
     figures_.push_back(rec);
@@ -250,7 +250,7 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
              << num(2 * sco.w4_scale * sco.window) << "," << num(2 * sco.q6_scale * sco.window)
              << " front fs empty border lc rgb '#FF7F0E' lw 1.5\n"
              << "  set label '" << name << "' at " << num(ref.w4) << "," << num(ref.q6 + 0.015)
-             << " center front tc rgb 'white' font ',9'\n";
+             << " center front noenhanced tc rgb 'white' font ',9'\n";
       }
       deco << "  set object " << obj++ << " rect from 0.08,0.465 to 0.20,0.505 front fs empty border lc rgb '#F0E442' lw 1.5 dt 3\n"
            << "  set object " << obj++ << " rect from -0.02,0.465 to 0.02,0.505 front fs empty border lc rgb '#F0E442' lw 1.5 dt 3\n"
@@ -301,11 +301,17 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
           }
         std::ostringstream body;
         body << "  set multiplot layout 3,2\n  set cbrange [-2:12]; set cblabel 'S_6 (coarse-grained)'; unset key; set size ratio -1\n";
-        for (int pl = 0; pl < 3; ++pl)
+        for (int pl = 0; pl < 3; ++pl) {
+          // Both sides of a row on the same axes: the union of their grids' extents.
+          const Grid2D& a = pl == 0 ? ce.xz : (pl == 1 ? ce.yz : ce.xy);
+          const Grid2D& b = pl == 0 ? cs.xz : (pl == 1 ? cs.yz : cs.xy);
+          body << "  set xrange [" << num(std::min(a.x_lo, b.x_lo)) << ":" << num(std::max(a.x_hi, b.x_hi)) << "]; set yrange ["
+               << num(std::min(a.y_lo, b.y_lo)) << ":" << num(std::max(a.y_hi, b.y_hi)) << "]\n";
           for (int side = 0; side < 2; ++side)
             body << "  set xlabel '" << planes[pl][0] << "/d'; set ylabel '" << planes[pl][1] << "/d'; set title '"
                  << (side ? "simulation " : "experiment ") << planes[pl] << "'; plot '" << rec.name << "_"
                  << (side ? "sim_" : "exp_") << planes[pl] << ".dat' u 1:2:3 w image\n";
+        }
         body << "  unset multiplot\n";
         w.script(rec, 1200, 1500, "", body.str());
       }
@@ -341,7 +347,7 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
           body << "  set title '" << (side ? sim_label : exp_label) << "'; plot '" << rec.name << (side ? "_sim.dat" : "_exp.dat")
                << "' u 1:2:(0.5):(rgb($3)) w circles lc rgb variable notitle";
           for (int c = 0; c < kNumClassBins; ++c)
-            body << ", NaN w p pt 7 ps 2 lc rgb class_colour_" << c << " t '" << class_bin_name(c) << "'";
+            body << ", NaN w p pt 7 ps 2 lc rgb class_colour_" << c << " t '" << gp_text(class_bin_name(c)) << "'";
           body << "\n";
         }
         body << "  unset multiplot\n";
@@ -359,11 +365,18 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
         rec.note = "not available: " + (r.phi_exp.note.empty() ? m.phi_sim.note : r.phi_exp.note) +
                    (r.radial_exp.note.empty() ? "" : "; " + r.radial_exp.note);
       } else {
+        double phi_lo = 0.5, phi_hi = 0.8;
         if (phi_ok) {
-          const Hist1D he = histogram_1d(r.phi_exp.voronoi, 0.5, 0.8, 60);
-          const Hist1D hs = histogram_1d(m.phi_sim.voronoi, 0.5, 0.8, 60);
+          // One range for both sides: the union of their values, so that no cell is dropped.
+          double lo = 1.0, hi = 0.0;
+          for (const auto* v : {&r.phi_exp.voronoi, &m.phi_sim.voronoi})
+            for (double x : *v) lo = std::min(lo, x), hi = std::max(hi, x);
+          const double pad = 0.02 * std::max(hi - lo, 1e-3);
+          phi_lo = lo - pad, phi_hi = hi + pad;
+          const Hist1D he = histogram_1d(r.phi_exp.voronoi, phi_lo, phi_hi, 60);
+          const Hist1D hs = histogram_1d(m.phi_sim.voronoi, phi_lo, phi_hi, 60);
           auto f = w.open(rec, rec.name + "_voronoi.dat");
-          f << "# phi_bin_centre exp_density sim_density\n";
+          f << "# phi_bin_centre exp_density sim_density (range: the union of both sides' cells, none dropped)\n";
           for (std::size_t k = 0; k < he.density.size(); ++k)
             f << num(he.centre(k)) << ' ' << num(he.density[k]) << ' ' << num(hs.density[k]) << "\n";
         } else {
@@ -380,13 +393,16 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
           rec.note += (rec.note.empty() ? "" : "; ") + std::string("radial profiles not available: ") + r.radial_exp.note;
         }
         std::ostringstream setup;
-        setup << "gphi_exp = " << num(r.phi_exp.global) << "\ngphi_sim = " << num(m.phi_sim.global) << "\n";
+        setup << "gphi_exp = " << num(r.phi_exp.global) << "\ngphi_sim = " << num(m.phi_sim.global) << "\n"
+              << "n_exp = " << r.phi_exp.voronoi.size() << "\nn_sim = " << m.phi_sim.voronoi.size() << "\n";
         std::ostringstream body;
         body << "  set multiplot layout 1,2\n  set grid\n";
         if (phi_ok)
           body << "  set title sprintf('Voronoi packing fraction (global: exp %.4f, sim %.4f)', gphi_exp, gphi_sim)\n"
-               << "  set xlabel '{/Symbol f}_{Voronoi}'; set ylabel 'probability density'; set xrange [0.5:0.8]\n"
-               << "  plot '" << rec.name << "_voronoi.dat' u 1:2 w histeps lw 2 lc rgb exp_colour t 'experiment', '' u 1:3 w histeps lw 2 lc rgb sim_colour t 'simulation'\n";
+               << "  set xlabel '{/Symbol f}_{Voronoi}'; set ylabel 'probability density'; set xrange [" << num(phi_lo) << ":"
+               << num(phi_hi) << "]\n"
+               << "  plot '" << rec.name << "_voronoi.dat' u 1:2 w histeps lw 2 lc rgb exp_colour t sprintf('experiment (%d cells)', n_exp), "
+               << "'' u 1:3 w histeps lw 2 lc rgb sim_colour t sprintf('simulation (%d cells)', n_sim)\n";
         else
           body << "  set multiplot next\n";
         if (rad_ok)

@@ -8,9 +8,9 @@
 // lines dashed and the class windows outlined; 4 coarse-grained S6 central slices (xz, yz, xy);
 // 5 side views coloured by structure class; 6 Voronoi packing fraction histograms and radial
 // density profiles; 7 distances against time with the noise floors.
-// Palettes: `default` perceptually uniform (viridis, defined explicitly) with red/blue/green/yellow
-// classes; `paper` the seed paper's look (rainbow map); `cb` viridis with the Okabe-Ito class
-// colours (colour-blind safe).
+// Palettes: `default` colour-blind safe (viridis, defined explicitly, with the Okabe-Ito class
+// colours); `paper` the seed paper's look (rainbow map, red/blue/green classes); `cb` the default
+// with an orange simulation line. PDF text is 9 pt once a page is scaled to an 85 mm column.
 #pragma once
 #include <string>
 #include <vector>

@@ -70,26 +70,21 @@ const char* kRainbow =
 
 Colours colours_for(Palette p) {
   Colours c;
-  if (p == Palette::colour_blind) {
-    // Okabe & Ito (2008): vermillion, blue, bluish green, reddish purple, yellow.
-    const char* cb[kNumClassBins] = {"#D55E00", "#0072B2", "#009E73", "#CC79A7", "#F0E442"};
-    for (int i = 0; i < kNumClassBins; ++i) c.cls[i] = cb[i];
-    c.exp = "#000000";
-    c.sim = "#E69F00";
-    c.palette = kViridis;
-  } else {
+  if (p == Palette::paper) {
     const char* std_cls[kNumClassBins] = {"#E41A1C", "#1F5FBF", "#2CA02C", "#8E44AD", "#F2D21B"};
     for (int i = 0; i < kNumClassBins; ++i) c.cls[i] = std_cls[i];
-    if (p == Palette::paper) {
-      c.exp = "#D62728";
-      c.sim = "#1F5FBF";
-      c.palette = kRainbow;
-    } else {
-      c.exp = "#000000";
-      c.sim = "#21908D";
-      c.palette = kViridis;
-    }
+    c.exp = "#D62728";
+    c.sim = "#1F5FBF";
+    c.palette = kRainbow;
+    return c;
   }
+  // Default and cb: colour-blind safe. Okabe & Ito (2008) classes (vermillion, blue, bluish
+  // green, reddish purple, yellow), viridis densities; the cb palette keeps its orange simulation.
+  const char* cb[kNumClassBins] = {"#D55E00", "#0072B2", "#009E73", "#CC79A7", "#F0E442"};
+  for (int i = 0; i < kNumClassBins; ++i) c.cls[i] = cb[i];
+  c.exp = "#000000";
+  c.sim = p == Palette::colour_blind ? "#E69F00" : "#0072B2";
+  c.palette = kViridis;
   return c;
 }
 
@@ -98,6 +93,21 @@ std::string gp_num(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.10g", v);
   return buf;
+}
+
+int pdf_font_pt(double width_in) {
+  // 9 pt once the page is scaled to an 85 mm (3.35 in) journal column.
+  return static_cast<int>(std::ceil(9.0 * std::max(width_in, 3.35) / 3.35));
+}
+
+std::string gp_text(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '\'') o += "''";
+    else if (std::string("_^{}@&~").find(c) != std::string::npos) o += std::string("\\") + c;
+    else o += c;
+  }
+  return o;
 }
 
 std::ofstream GnuplotWriter::open(FigureRecord& rec, const std::string& file) {
@@ -128,8 +138,8 @@ void GnuplotWriter::script(FigureRecord& rec, int w, int h, const std::string& s
       << (term_.png == "pngcairo" ? " enhanced font 'Sans,11'" : "") << "\n"
       << "    set output '" << rec.name << ".png'\n"
       << "  } else {\n"
-      << "    set terminal pdfcairo size " << gp_num(w / 100.0) << "in," << gp_num(h / 100.0)
-      << "in enhanced font 'Sans,8'\n"
+      << "    set terminal pdfcairo size " << gp_num(w / 100.0) << "in," << gp_num(h / 100.0) << "in enhanced font 'Sans,"
+      << pdf_font_pt(w / 100.0) << "'\n"
       << "    set output '" << rec.name << ".pdf'\n"
       << "  }\n"
       << body << "\n"

@@ -44,6 +44,11 @@ Colours colours_for(Palette p);
 
 // A number for a data file or script: %.10g, NaN for non-finite values.
 std::string gp_num(double v);
+// Literal text inside a single-quoted enhanced-mode string: quotes doubled, _ ^ { } @ & ~ escaped
+// (a file name "exp_a" would otherwise print "exp" with a subscript a).
+std::string gp_text(const std::string& s);
+// The PDF font size (pt) of a page `width_in` inches wide: 9 pt when scaled to an 85 mm column.
+int pdf_font_pt(double width_in);
 
 // One output folder; figures are written through it one at a time.
 class GnuplotWriter {

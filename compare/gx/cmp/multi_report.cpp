@@ -117,14 +117,14 @@ FigureRecord fig9(GnuplotWriter& w, const MultiCompare& mc, const ExperimentRank
        << "  plot '" << name << "_s6.dat' u 1:2 w steps lw 2.5 lc rgb '#000000' t '" << gp_quote(labels[0]) << "'";
   for (std::size_t s = 1; s < n; ++s)
     body << ", \\\n       '' u 1:" << s + 2 << " w steps lw 1.8 lc rgb '" << state_colour(s - 1) << "' t '"
-         << gp_quote(labels[s]) << "'";
+         << gp_text(labels[s]) << "'";
   body << "\n  unset grid; unset key; set xrange [" << gp_num(o.grid.w4_lo) << ":" << gp_num(o.grid.w4_hi)
        << "]; set yrange [" << gp_num(o.grid.q6_lo) << ":" << gp_num(o.grid.q6_hi) << "]; set cbrange [0:cbmax]\n"
        << "  set xlabel 'W_4 (hat)'; set ylabel 'Q_6'; unset colorbox; set lmargin 8; set rmargin 9\n";
   for (std::size_t s = 0; s < n; ++s) {
     if (s + 1 == n) body << "  set colorbox; set cblabel 'density (one scale)'\n";
     body << "  set origin " << gp_num(static_cast<double>(s) / n) << ",0; set size " << gp_num(1.0 / n) << ",0.5\n"
-         << "  set title '" << gp_quote(labels[s]) << "' font ',9'\n"
+         << "  set title '" << (s == 0 ? gp_quote(labels[s]) : gp_text(labels[s])) << "' font ',9'\n"
          << "  plot '" << name << "_d" << s << ".dat' u 1:2:3 w image\n";
   }
   body << "  unset multiplot\n";

@@ -187,6 +187,7 @@ void SideLoader::load(Trajectory traj, const std::string& path) {
   info_.mean_diameter = mean_diameter(first);
   info_.length_unit = first.length_unit;
   info_.container = describe(first.container);
+  info_.geometry = first.container;
   info_.provenance = first.provenance;
   info_.metrics_reused = all_reused;
   if (options_.keep_packings)

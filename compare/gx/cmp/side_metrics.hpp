@@ -45,6 +45,7 @@ struct SideInfo {
   double mean_diameter = 0.0;  // m (or the file's unit when dimensionless)
   std::string length_unit;     // unit the data came in
   std::string container;       // "cylinder R=... H=...", "box ...", "none"
+  Container geometry;          // the first frame's container (in the file's length unit)
   Provenance provenance;
   std::string sha256;
   bool metrics_reused = false;  // every frame's metrics came from the file
