@@ -285,7 +285,7 @@ int main(int argc, char** argv) {
     co.best_fit.replicates = bootstrap;
     co.best_fit.seed = seed + 11;
     co.permutation.permutations = permutations;
-    co.per_frame_permutations = permutations;
+    co.per_frame_permutations = std::min(permutations, 100);  // per frame: p to 0.01 is enough
     co.permutation.seed = seed + 7;
     co.noise_splits = noise_splits;
     co.energy.seed = seed + 1;

@@ -61,7 +61,7 @@ if [ ${#want_lf[@]} -gt 0 ]; then
 fi
 
 if [ ${#want_afl[@]} -gt 0 ]; then
-  mkdir -p "$build_afl"
+  mkdir -p "$build_afl/out"
   export AFL_QUIET=1
   CC=afl-gcc CXX=afl-g++ cmake -S "$here" -B "$build_afl" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGX_FUZZ=ON \
     -DGX_FUZZ_ENGINE=afl -DGX_BUILD_TESTS=OFF -DGX_BUILD_BENCH=OFF > "$build_afl/cmake.log"

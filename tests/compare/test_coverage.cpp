@@ -330,14 +330,27 @@ TEST(Coverage, Q6W4LikeJsAndEnergy) {
   const auto far = gauss_support(-0.03, 0.48, 0.03, 0.05, 13);
   auto js = [](const std::vector<Point2>& x, const std::vector<Point2>& y) { return js_divergence(dens(x), dens(y)); };
   EnergyOptions eo;
-  eo.max_pairs = 1.0e6;  // compare's bootstrap setting (exact up to 1000 x 1000 points)
+  eo.max_pairs = 2.5e5;  // compare's bootstrap setting (exact up to 500 x 500 points)
   auto energy = [eo](const std::vector<Point2>& x, const std::vector<Point2>& y) { return energy_distance(x, y, eo); };
   auto fast_energy = [](const std::vector<Point2>& s1, const std::vector<Point2>& s2) {
     std::vector<Point2> all = s1;
     all.insert(all.end(), s2.begin(), s2.end());
     auto se = std::make_shared<SupportEnergy>(all, std::vector<Point2>{});
-    return Statistic([se, k1 = se->support_of(s1), k2 = se->support_of(s2)](const IndexList& ia, const IndexList& ib) {
-      return se->energy(se->weights(k1, ia), se->weights(k2, ib));
+    // As compare's EnergyOptions (energy_bootstrap, 2.5e5 pairs): a side of more than 500 points is
+    // a random 500-point subsample (without replacement) of it, drawn per evaluation from a seed
+    // that depends on the index list (deterministic whatever the thread count).
+    auto sub = [](const IndexList& idx) {
+      if (idx.size() <= 500) return idx;
+      uint64_t h = idx.size();
+      for (std::size_t i = 0; i < 16 && i < idx.size(); ++i) h = h * 1000003u + idx[i * idx.size() / 16];
+      std::mt19937_64 g(h);
+      IndexList v(idx);
+      for (std::size_t i = 0; i < 500; ++i) std::swap(v[i], v[std::uniform_int_distribution<std::size_t>(i, v.size() - 1)(g)]);
+      v.resize(500);
+      return v;
+    };
+    return Statistic([se, sub, k1 = se->support_of(s1), k2 = se->support_of(s2)](const IndexList& ia, const IndexList& ib) {
+      return se->energy(se->weights(k1, sub(ia)), se->weights(k2, sub(ib)));
     });
   };
   // JS of resamples: compare's Density2D with each distinct support point added once, weighted by
@@ -357,7 +370,7 @@ TEST(Coverage, Q6W4LikeJsAndEnergy) {
     IndexList ix(200), iy(150);
     for (std::size_t i = 0; i < 200; ++i) ix[i] = (i * 7) % 200;
     for (std::size_t i = 0; i < 150; ++i) iy[i] = (i * 11) % 150;
-    ASSERT_NEAR(fast_energy(x, y)(ix, iy), energy_distance_exact(pick(x, ix), pick(y, iy)), 1e-12);
+    ASSERT_NEAR(fast_energy(x, y)(ix, iy), energy_distance_exact(pick(x, ix), pick(y, iy)), 1e-12);  // sizes <= 500: exact
     ASSERT_NEAR(fast_js(x, y)(ix, iy), js(pick(x, ix), pick(y, iy)), 1e-9);
   }
   std::vector<Case<Point2>> cases = {

@@ -99,6 +99,23 @@ void Density2D::add(double x, double y, double weight) {
       mass_[static_cast<std::size_t>(i0 + a) * ny_ + (j0 + b)] += weight * wx_[a] * wy_[b];
 }
 
+Density2D::Kernel Density2D::kernel(double x, double y) const {
+  Kernel k;
+  if (!std::isfinite(x) || !std::isfinite(y)) return k;
+  k.finite = true;
+  axis_weights(x, hx_, x_lo_, dx_, nx_, k.i0, k.wx);
+  axis_weights(y, hy_, y_lo_, dy_, ny_, k.j0, k.wy);
+  return k;
+}
+
+void Density2D::add(const Kernel& k, double weight) {
+  if (!k.finite) return;
+  samples_ += weight;
+  for (std::size_t a = 0; a < k.wx.size(); ++a)
+    for (std::size_t b = 0; b < k.wy.size(); ++b)
+      mass_[static_cast<std::size_t>(k.i0 + a) * ny_ + (k.j0 + b)] += weight * k.wx[a] * k.wy[b];
+}
+
 void Density2D::add(const std::vector<double>& x, const std::vector<double>& y) {
   if (x.size() != y.size()) throw UsageError("density2d: x and y differ in length");
   for (std::size_t i = 0; i < x.size(); ++i) add(x[i], y[i]);

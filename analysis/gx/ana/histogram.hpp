@@ -64,6 +64,16 @@ class Density2D {
   static Density2D w4_q6() { return Density2D(-0.25, 0.25, 100, 0.0, 0.7, 140, 0.01, 0.01); }
 
   void add(double x, double y, double weight = 1.0);
+  // One sample's kernel on this grid (the cells it reaches and its mass per cell along each axis),
+  // computed once and added many times with different weights: resamples of a fixed sample
+  // (compare's bootstrap) then need no erf. add(kernel(x, y), w) equals add(x, y, w) bit for bit.
+  struct Kernel {
+    int i0 = 0, j0 = 0;
+    std::vector<double> wx, wy;
+    bool finite = false;
+  };
+  Kernel kernel(double x, double y) const;
+  void add(const Kernel& k, double weight = 1.0);
   void add(const std::vector<double>& x, const std::vector<double>& y);
   void add(const std::vector<double>& x, const std::vector<double>& y, const std::vector<uint8_t>& mask);
 

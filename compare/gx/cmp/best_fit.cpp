@@ -23,18 +23,23 @@ std::vector<uint32_t> resample_counts(std::size_t n, std::mt19937_64& rng) {
 
 double weighted_w1(const std::vector<double>& a, const std::vector<uint32_t>& ca, const std::vector<double>& b,
                    const std::vector<uint32_t>& cb) {
-  const double na = std::accumulate(ca.begin(), ca.end(), 0.0), nb = std::accumulate(cb.begin(), cb.end(), 0.0);
-  if (!(na > 0) || !(nb > 0)) throw Error("W1: empty sample");
-  // Merge the two step CDFs: integrate |F_a - F_b| between consecutive support points.
-  double fa = 0, fb = 0, w1 = 0, x_prev = 0;
+  uint64_t na = 0, nb = 0;
+  for (auto c : ca) na += c;
+  for (auto c : cb) nb += c;
+  if (na == 0 || nb == 0) throw Error("W1: empty sample");
+  // Merge the two step CDFs: integrate |F_a - F_b| between consecutive support points. The CDFs are
+  // kept as integer counts scaled once (F_a = ka / na), so the sweep has no division.
+  const double ia = 1.0 / static_cast<double>(na), ib = 1.0 / static_cast<double>(nb);
+  uint64_t ka = 0, kb = 0;
+  double w1 = 0, x_prev = 0;
   std::size_t i = 0, j = 0;
   bool started = false;
   while (i < a.size() || j < b.size()) {
     const bool take_a = j >= b.size() || (i < a.size() && a[i] <= b[j]);
     const double x = take_a ? a[i] : b[j];
-    if (started) w1 += std::fabs(fa - fb) * (x - x_prev);
-    if (take_a) fa += ca[i++] / na;
-    else fb += cb[j++] / nb;
+    if (started) w1 += std::fabs(static_cast<double>(ka) * ia - static_cast<double>(kb) * ib) * (x - x_prev);
+    if (take_a) ka += ca[i++];
+    else kb += cb[j++];
     x_prev = x;
     started = true;
   }

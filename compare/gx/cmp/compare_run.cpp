@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <limits>
 
+#include "gx/ana/histogram.hpp"
 #include "gx/errors.hpp"
 
 namespace gx::cmp {
@@ -176,8 +177,22 @@ void CompareRun::assess_distributions(MatchedState& m, const SideFrame& E, const
   };
   const Statistic w1 = [&](const IndexList& a, const IndexList& b) { return wasserstein1(pick(s6, a), pick(s6, b)); };
   const Statistic ks = [&](const IndexList& a, const IndexList& b) { return ks_test(pick(s6, a), pick(s6, b)).statistic; };
+  // Resamples repeat particles: each particle's kernel is computed once (Density2D::Kernel) and
+  // added with its multiplicity, instead of evaluating erf per draw.
+  const DensityGrid& g = options_.grid;
+  const gx::ana::Density2D proto(g.w4_lo, g.w4_hi, g.nx, g.q6_lo, g.q6_hi, g.ny, g.h_w4, g.h_q6);
+  std::vector<gx::ana::Density2D::Kernel> kernels(w4.size());
+  for (std::size_t i = 0; i < w4.size(); ++i) kernels[i] = proto.kernel(w4[i], q6[i]);
   const Statistic js = [&](const IndexList& a, const IndexList& b) {
-    return js_divergence(q6w4_density(w4, q6, a, options_.grid).v, q6w4_density(w4, q6, b, options_.grid).v);
+    auto density = [&](const IndexList& idx) {
+      std::vector<uint32_t> count(w4.size(), 0);
+      for (auto i : idx) ++count[i];
+      gx::ana::Density2D d = proto;
+      for (std::size_t i = 0; i < count.size(); ++i)
+        if (count[i]) d.add(kernels[i], count[i]);
+      return d.probability();
+    };
+    return js_divergence(density(a), density(b));
   };
   const Statistic en = [&](const IndexList& a, const IndexList& b) {
     return energy_distance(points_of(w4, q6, a), points_of(w4, q6, b), options_.energy_bootstrap);

@@ -41,17 +41,17 @@ struct CompareOptions {
   bool force = false;               // compare different containers anyway (a warning at the top)
   BootstrapOptions bootstrap;       // B, level, seed (also seeds the noise-floor splits)
   PermutationOptions permutation;   // P and seed of the permutation tests (bootstrap.hpp)
-  int per_frame_permutations = 200; // P of every frame's W1(S6)/KS(S6) tests (0: none)
+  int per_frame_permutations = 100; // P of every frame's W1(S6)/KS(S6) tests (0: none)
   BestFitOptions best_fit;          // paired bootstrap of the best-fitting frame by W1(S6) (best_fit.hpp)
   int noise_splits = 10;
   // Energy distance: the matched frame's value with `energy` (exact up to 2000 x 2000 particles,
   // else a fixed-seed 2000-point subsample per side); the per-frame curve, the bootstrap
-  // replicates and the noise-floor splits with 1000-point subsamples (fixed seeds). The
+  // replicates and the noise-floor splits with 500-point subsamples (fixed seeds). The
   // subsampled statistic has a larger variance than the full one, so its bootstrap interval and
   // floor are conservative (wider / higher); report.json records both settings.
   EnergyOptions energy;
-  EnergyOptions energy_per_frame{1.0e6, 777};
-  EnergyOptions energy_bootstrap{1.0e6, 778};
+  EnergyOptions energy_per_frame{2.5e5, 777};
+  EnergyOptions energy_bootstrap{2.5e5, 778};
   DensityGrid grid;                 // one fixed (W4, Q6) grid for every density
   int s6_bins = 48;                 // S6 histogram: [-12, 12] in bins of 0.5
   bool spatial = true;              // packing fractions, radial profiles, CG slices

@@ -101,7 +101,7 @@ Table distance_table(const CompareResult& r, const MatchedState& m) {
   row("W1(S6)", m.w1_s6, m.p_w1_s6, "1-Wasserstein, units of S6");
   row("KS(S6)", m.ks_s6, m.p_ks_s6, "asymptotic KS p = " + f("%.3g", m.d.ks_p));
   row("JS(W4, Q6)", m.js_q6w4, m.p_js_q6w4, "base 2, smoothed densities, fixed grid");
-  row("energy(W4, Q6)", m.energy_q6w4, m.p_energy_q6w4, "V-statistic (1000-point subsamples in the resamples)");
+  row("energy(W4, Q6)", m.energy_q6w4, m.p_energy_q6w4, "V-statistic (500-point subsamples in the resamples)");
   if (m.w1_phi.available) row("W1(phi_Voronoi)", m.w1_phi.interval, m.w1_phi.test, "Voronoi packing fraction");
   if (m.ks_phi.available) row("KS(phi_Voronoi)", m.ks_phi.interval, m.ks_phi.test, "Voronoi packing fraction");
   return t;

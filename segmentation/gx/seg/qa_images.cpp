@@ -15,12 +15,42 @@
 namespace gx::seg {
 namespace {
 
+// Okabe & Ito (2008) colours, colour-blind safe (BGR): interior bluish green, wall blue, bottom
+// orange, wall and bottom reddish purple, cut vermillion; the fitted wall sky blue.
+const cv::Scalar kInterior{115, 158, 0}, kWall{178, 114, 0}, kBottom{0, 159, 230}, kWallBottom{167, 121, 204},
+    kCut{0, 94, 213}, kFit{233, 180, 86};
+
 cv::Scalar flag_colour(uint32_t f) {
-  if (f & kFlagCut) return {0, 0, 255};
-  if ((f & kFlagWall) && (f & kFlagBottom)) return {255, 0, 255};
-  if (f & kFlagWall) return {255, 80, 0};
-  if (f & kFlagBottom) return {0, 220, 255};
-  return {0, 200, 0};
+  if (f & kFlagCut) return kCut;
+  if ((f & kFlagWall) && (f & kFlagBottom)) return kWallBottom;
+  if (f & kFlagWall) return kWall;
+  if (f & kFlagBottom) return kBottom;
+  return kInterior;
+}
+
+// Legend (bottom left) and scale bar (bottom right) of a slice image: `px` image pixels per voxel,
+// `vs` the voxel size in `unit`.
+void legend_and_scale(cv::Mat& img, double px, double vs, const std::string& unit) {
+  const std::pair<const char*, cv::Scalar> items[] = {{"interior", kInterior}, {"wall", kWall}, {"bottom", kBottom},
+                                                      {"wall+bottom", kWallBottom}, {"cut", kCut}, {"container fit", kFit}};
+  int y = img.rows - 8 - 14 * 5;
+  for (const auto& [name, colour] : items) {
+    cv::rectangle(img, {4, y - 9}, {112, y + 4}, {0, 0, 0}, cv::FILLED);
+    cv::circle(img, {11, y - 3}, 4, colour, 2, cv::LINE_AA);
+    cv::putText(img, name, {20, y}, cv::FONT_HERSHEY_SIMPLEX, 0.38, {255, 255, 255}, 1, cv::LINE_AA);
+    y += 14;
+  }
+  // A round length near a fifth of the width: 1, 2 or 5 x 10^k in the volume's unit.
+  const double want = img.cols / 5.0 / px * vs;
+  const double p10 = std::pow(10.0, std::floor(std::log10(want)));
+  const double len = want / p10 >= 5 ? 5 * p10 : (want / p10 >= 2 ? 2 * p10 : p10);
+  const int bar = static_cast<int>(std::lround(len / vs * px));
+  const int x1 = img.cols - 10, x0 = x1 - bar, yb = img.rows - 12;
+  char text[64];
+  std::snprintf(text, sizeof text, "%g %s", len, unit.c_str());
+  cv::rectangle(img, {x0 - 4, yb - 18}, {x1 + 4, yb + 6}, {0, 0, 0}, cv::FILLED);
+  cv::line(img, {x0, yb}, {x1, yb}, {255, 255, 255}, 3);
+  cv::putText(img, text, {x0, yb - 6}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {255, 255, 255}, 1, cv::LINE_AA);
 }
 
 // axis: 2 = xy slice at z = pos, 1 = xz at y = pos, 0 = yz at x = pos.
@@ -77,12 +107,13 @@ std::vector<std::string> write_qa_images(const std::string& folder, const Volume
     if (axis == 2 && cf.r_inner > 0) {
       const double zf = pos + v.z0;
       const Vec3 a = cf.axis_point + cf.axis_dir * (zf / cf.axis_dir.z());
-      cv::circle(img, P(a.x(), a.y()), int(std::lround(cf.r_inner * s)), {255, 255, 0}, 1, cv::LINE_AA);
+      cv::circle(img, P(a.x(), a.y()), int(std::lround(cf.r_inner * s)), kFit, 1, cv::LINE_AA);
     }
     if (axis != 2) cv::flip(img, img, 0);  // vertical sections: z (the container axis) points up
     char label[128];
     std::snprintf(label, sizeof label, "%s=%d  voxel %.4g %s", axis == 2 ? "z" : axis == 1 ? "y" : "x", axis == 2 ? pos + v.z0 : pos, vs, unit.c_str());
     cv::putText(img, label, {5, 15}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 255, 255}, 1, cv::LINE_AA);
+    legend_and_scale(img, s, vs, unit);
   };
   const int zs[5] = {v.nz / 2, v.nz / 8, v.nz / 4, 3 * v.nz / 4, 7 * v.nz / 8};
   for (int z : zs) {
