@@ -28,6 +28,15 @@ std::string num(double v) { return gp_num(v); }
 
 std::string matched_suffix(std::size_t i, std::size_t n) { return n > 1 ? "_m" + std::to_string(i) : ""; }
 
+// "; 3 outside the window" when particles lie outside the drawn (W-hat4, Q6) grid (they are not
+// in the density); "" otherwise. Said on the figure, so that nothing is dropped silently.
+std::string outside_window(const SideFrame& f, const DensityGrid& g) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < f.size(); ++i)
+    n += !(f.w4[i] >= g.w4_lo && f.w4[i] < g.w4_hi && f.q6[i] >= g.q6_lo && f.q6[i] < g.q6_hi);
+  return n ? "; " + std::to_string(n) + " outside the window" : "";
+}
+
 // gnuplot rectangles shading what is not vibration on axis x: the settled frames before the
 // vibration's start and the relaxation after it stopped (stages.hpp), each labelled.
 std::string stage_shading(const CompareResult& r, const std::vector<double>& x) {
@@ -54,10 +63,9 @@ std::string stage_shading(const CompareResult& r, const std::vector<double>& x) 
   return o.str();
 }
 
+}  // namespace
+
 // Central slab of a packing in units of d: (x, z, class bin) of particles with |y - y_c| <= d/2.
-struct SideView {
-  std::vector<std::array<double, 3>> pts;
-};
 SideView side_view(const Packing& p, const SideFrame& f) {
   SideView v;
   if (p.position.empty()) return v;
@@ -76,8 +84,6 @@ SideView side_view(const Packing& p, const SideFrame& f) {
   }
   return v;
 }
-
-}  // namespace
 
 void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const SideLoader& sim, const std::string& dir) {
   figures_.clear();
@@ -262,8 +268,8 @@ void FigureWriter::write(const CompareResult& r, const SideLoader& exp, const Si
            << num(r.options.grid.q6_lo) << ":" << num(r.options.grid.q6_hi) << "]; set cbrange [0:cbmax]\n"
            << "  set xlabel '{/:Italic \\305\\264}_4'; set ylabel 'Q_6'; set cblabel 'density'\n"
            << "  unset key\n" << deco.str()
-           << "  set title '" << exp_label << "'; plot '" << rec.name << "_exp.dat' u 1:2:3 w image\n"
-           << "  set title '" << sim_label << "'; plot '" << rec.name << "_sim.dat' u 1:2:3 w image\n"
+           << "  set title '" << exp_label << outside_window(E, r.options.grid) << "'; plot '" << rec.name << "_exp.dat' u 1:2:3 w image\n"
+           << "  set title '" << sim_label << outside_window(S, r.options.grid) << "'; plot '" << rec.name << "_sim.dat' u 1:2:3 w image\n"
            << "  unset multiplot\n  unset arrow; unset object; unset label\n";
       w.script(rec, 1500, 640, setup.str(), body.str());
       figures_.push_back(rec);

@@ -12,6 +12,7 @@
 // colours); `paper` the seed paper's look (rainbow map, red/blue/green classes); `cb` the default
 // with an orange simulation line. PDF text is 9 pt once a page is scaled to an 85 mm column.
 #pragma once
+#include <array>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,13 @@ namespace gx::cmp {
 
 // Writes every figure of `result` into `dir` (which exists). Never throws for a rendering failure:
 // it is recorded in the note and as a warning.
+// Central slab of a packing in units of d: (x, z, class bin) of the particles with |y - y_c| <= d/2
+// (class bins as class_fractions; -1 for cut particles, which are no statistic).
+struct SideView {
+  std::vector<std::array<double, 3>> pts;
+};
+SideView side_view(const Packing& p, const SideFrame& f);
+
 class FigureWriter {
  public:
   explicit FigureWriter(FigureOptions options = {}) : options_(std::move(options)) {}

@@ -67,12 +67,29 @@ FigureRecord fig9(GnuplotWriter& w, const MultiCompare& mc, const ExperimentRank
   FigureRecord rec{name, "S6 distributions and (W-hat4, Q6) densities of " + exps[rk.exp]->info().path +
                              " and of every matched simulated state (one colour scale)", {}, "", "", ""};
   std::vector<const SideFrame*> states{&E};
+  std::vector<const Packing*> packings{exps[rk.exp]->packings().empty() ? nullptr : &exps[rk.exp]->packings().front()};
   std::vector<std::string> labels{"experiment (F_6 = " + f("%.3f", E.F6) + ")"};
   for (std::size_t i : rk.pairs) {
     const PairResult& p = mc.pairs()[i];
-    states.push_back(&sims[p.sim]->frames()[state(mc, i).frame]);
+    const std::size_t k = state(mc, i).frame;
+    states.push_back(&sims[p.sim]->frames()[k]);
+    packings.push_back(sims[p.sim]->packings().size() > k ? &sims[p.sim]->packings()[k] : nullptr);
     labels.push_back(label_of(mc, sims, i));
   }
+  // Packings coloured by structure class: the central slab of each state (a third row).
+  bool views = true;
+  for (const Packing* pk : packings) views = views && pk && !pk->position.empty();
+  double xmax = 0, zmax = 0;
+  if (views)
+    for (std::size_t s = 0; s < states.size(); ++s) {
+      auto out = w.open(rec, name + "_v" + std::to_string(s) + ".dat");
+      out << "# x/d z/d class_bin (0 HCP, 1 FCC, 2 surface hexagon, 3 BCC, 4 other, -1 cut) of the central slab\n";
+      for (const auto& p : side_view(*packings[s], *states[s]).pts) {
+        out << gp_num(p[0]) << ' ' << gp_num(p[1]) << ' ' << static_cast<int>(p[2]) << "\n";
+        xmax = std::max(xmax, std::fabs(p[0]));
+        zmax = std::max(zmax, p[1]);
+      }
+    }
   // S6: one histogram table, the same bins for every state; the axis spans the union of the data.
   double s6_lo = 12.0, s6_hi = -12.0;
   for (const SideFrame* st : states)
@@ -108,9 +125,13 @@ FigureRecord fig9(GnuplotWriter& w, const MultiCompare& mc, const ExperimentRank
   }
   const std::size_t n = states.size();
   std::ostringstream setup, body;
-  setup << "cbmax = " << gp_num(std::max(vmax, 1e-12)) << "\n";
+  setup << "cbmax = " << gp_num(std::max(vmax, 1e-12)) << "\n"
+        << "col(c) = c == 0 ? class_colour_0 : c == 1 ? class_colour_1 : c == 2 ? class_colour_2 : c == 3 ? class_colour_3 : c == 4 ? class_colour_4 : '#BBBBBB'\n"
+        << "rgb(c) = int('0x' . col(c)[2:7])\n";
+  // Rows: S6 (top), (W-hat4, Q6) densities, packings by class (when positions are known).
+  const double row = views ? 1.0 / 3.0 : 0.5, y_dens = views ? row : 0.0;
   body << "  set multiplot\n"
-       << "  set origin 0,0.5; set size 1,0.5; set grid; set key top left font ',9'\n"
+       << "  set origin 0," << gp_num(1 - row) << "; set size 1," << gp_num(row) << "; set grid; set key top left font ',9'\n"
        << "  set xlabel 'S_6'; set ylabel 'probability density'; set xrange [" << gp_num(s6_lo) << ":" << gp_num(s6_hi)
        << "]; set yrange [0:*]\n"
        << "  set title 'S_6 distributions: experiment and matched simulated states'\n"
@@ -123,12 +144,30 @@ FigureRecord fig9(GnuplotWriter& w, const MultiCompare& mc, const ExperimentRank
        << "  set xlabel 'W_4 (hat)'; set ylabel 'Q_6'; unset colorbox; set lmargin 8; set rmargin 9\n";
   for (std::size_t s = 0; s < n; ++s) {
     if (s + 1 == n) body << "  set colorbox; set cblabel 'density (one scale)'\n";
-    body << "  set origin " << gp_num(static_cast<double>(s) / n) << ",0; set size " << gp_num(1.0 / n) << ",0.5\n"
+    body << "  set origin " << gp_num(static_cast<double>(s) / n) << "," << gp_num(y_dens) << "; set size " << gp_num(1.0 / n)
+         << "," << gp_num(row) << "\n"
          << "  set title '" << (s == 0 ? gp_quote(labels[s]) : gp_text(labels[s])) << "' font ',9'\n"
          << "  plot '" << name << "_d" << s << ".dat' u 1:2:3 w image\n";
   }
+  if (views) {
+    body << "  unset colorbox; set size noratio; set xlabel 'x/d'; set ylabel 'z/d'; set style fill solid 0.9 noborder\n"
+         << "  set xrange [" << gp_num(-xmax - 1) << ":" << gp_num(xmax + 1) << "]; set yrange [-0.5:" << gp_num(zmax + 1) << "]\n";
+    for (std::size_t s = 0; s < n; ++s) {
+      body << "  set origin " << gp_num(static_cast<double>(s) / n) << ",0; set size " << gp_num(1.0 / n) << "," << gp_num(row) << "\n"
+           << "  set title 'structure classes, central slab' font ',9'\n";
+      if (s + 1 == n) {
+        body << "  set key outside right top vertical font ',8'\n  plot '" << name << "_v" << s
+             << ".dat' u 1:2:(0.5):(rgb($3)) w circles lc rgb variable notitle";
+        for (int c = 0; c < kNumClassBins; ++c)
+          body << ", NaN w p pt 7 ps 1.5 lc rgb class_colour_" << c << " t '" << gp_text(class_bin_name(c)) << "'";
+        body << "\n";
+      } else {
+        body << "  unset key; plot '" << name << "_v" << s << ".dat' u 1:2:(0.5):(rgb($3)) w circles lc rgb variable notitle\n";
+      }
+    }
+  }
   body << "  unset multiplot\n";
-  w.script(rec, static_cast<int>(std::max<std::size_t>(1200, 340 * n)), 950, setup.str(), body.str());
+  w.script(rec, static_cast<int>(std::max<std::size_t>(1200, 340 * n)), views ? 1350 : 950, setup.str(), body.str());
   return rec;
 }
 
