@@ -4,26 +4,31 @@
 # synthetic trajectories), permutation tests, best fits, all pair figures and the Fig. 9 layouts,
 # on 2 cores (target: under 2 minutes, whole process).
 # Usage: bench/compare_multi_perf.sh BIN_DIR [SCRATCH_DIR] [THREADS]
+# (GX_BENCH_FRAMES and GX_BENCH_PARTICLES shrink it for a quick try; defaults 200 and 5000.)
 # Data: the synthetic jittered-FCC trajectories of `compare --make-synthetic` (gx/cmp/synthetic.hpp),
 # seeds 1-4; the experiments are frames 60, 120 and 160's noise levels of seed 1, independent noise.
 set -eu
 BIN=${1:?usage: compare_multi_perf.sh BIN_DIR [SCRATCH_DIR] [THREADS]}
 S=${2:-/tmp/gx_compare_multi_perf}
 T=${3:-2}
+F=${GX_BENCH_FRAMES:-200}
+N=${GX_BENCH_PARTICLES:-5000}
 mkdir -p "$S"
 C="$BIN/compare"
 for s in 1 2 3 4; do
-  [ -s "$S/sim$s.h5" ] || "$C" --make-synthetic "$S/sim$s.h5" --frames 200 --particles 5000 --seed $s 2> /dev/null
+  [ -s "$S/sim$s.h5" ] || "$C" --make-synthetic "$S/sim$s.h5" --frames "$F" --particles "$N" --seed $s 2> /dev/null
 done
-for k in 60 120 160; do
-  [ -s "$S/exp$k.h5" ] || "$C" --make-synthetic "$S/exp$k.h5" --frames 200 --particles 5000 --seed 1 --synthetic-exp $k 2> /dev/null
+ks=$(awk -v f="$F" 'BEGIN{print int(0.3 * f), int(0.6 * f), int(0.8 * f)}')
+for k in $ks; do
+  [ -s "$S/exp$k.h5" ] || "$C" --make-synthetic "$S/exp$k.h5" --frames "$F" --particles "$N" --seed 1 --synthetic-exp $k 2> /dev/null
 done
 PIN=""
 if command -v taskset > /dev/null; then PIN="taskset -c 0-$((T - 1))"; fi
 rm -rf "$S/out"
 start=$(date +%s.%N)
-$PIN "$C" --exp "$S/exp60.h5" --exp "$S/exp120.h5" --exp "$S/exp160.h5" --sim "$S/sim*.h5" -o "$S/out" --threads "$T" \
+set -- $ks
+$PIN "$C" --exp "$S/exp$1.h5" --exp "$S/exp$2.h5" --exp "$S/exp$3.h5" --sim "$S/sim*.h5" -o "$S/out" --threads "$T" \
   > "$S/summary.txt" 2> "$S/stderr.txt"
 end=$(date +%s.%N)
 cat "$S/summary.txt"
-echo "compare_multi_perf: 3 experiments x 4 simulations x 200 frames x 5000 particles, $T threads, figures on: $(awk "BEGIN{print $end - $start}") s wall"
+echo "compare_multi_perf: 3 experiments x 4 simulations x $F frames x $N particles, $T threads, figures on: $(awk "BEGIN{print $end - $start}") s wall"

@@ -233,38 +233,54 @@ std::string headline(const MultiCompare& mc, std::size_t n_exp, std::size_t n_si
          (matched == mc.pairs().size() ? "." : "; the others are listed with their reason.");
 }
 
+// One pair's own folder (single-pair report and figures) and its object for report.json.
+json write_pair(const PairResult& p, std::size_t i, const std::vector<const SideLoader*>& exps,
+                const std::vector<const SideLoader*>& sims, const FigureOptions& fo, const ReportContext& ctx,
+                const std::string& dir, std::string& folder) {
+  const std::string& ep = exps[p.exp]->info().path;
+  const std::string& sp = sims[p.sim]->info().path;
+  if (!p.compared) return {{"exp", ep}, {"sim", sp}, {"compared", false}, {"no_match_reason", p.no_match_reason}};
+  folder = pair_folder(i, ep, sp);
+  const std::string sub = dir + "/" + folder;
+  fs::create_directories(sub);
+  FigureWriter fw(fo);
+  fw.write(p.result, *exps[p.exp], *sims[p.sim], sub);
+  ReportContext c = ctx;
+  c.warnings = p.result.warnings;
+  for (const auto& x : fw.warnings()) c.warnings.push_back(x);
+  write_reports(p.result, fw.figures(), c, sub);
+  json jp = report_json(p.result, fw.figures(), c);
+  jp["exp"] = ep;
+  jp["sim"] = sp;
+  jp["compared"] = true;
+  jp["folder"] = folder;
+  return jp;
+}
+
 }  // namespace
 
 void write_multi_outputs(const MultiCompare& mc, const std::vector<const SideLoader*>& exps,
                          const std::vector<const SideLoader*>& sims, const FigureOptions& fo, ReportContext ctx,
                          const std::string& dir) {
-  // 1. Every compared pair: the single-pair outputs in its own folder.
-  std::vector<std::string> folders(mc.pairs().size());
-  json pairs = json::array();
-  for (std::size_t i = 0; i < mc.pairs().size(); ++i) {
-    const PairResult& p = mc.pairs()[i];
-    const std::string& ep = exps[p.exp]->info().path;
-    const std::string& sp = sims[p.sim]->info().path;
-    if (!p.compared) {
-      pairs.push_back({{"exp", ep}, {"sim", sp}, {"compared", false}, {"no_match_reason", p.no_match_reason}});
-      continue;
+  // 1. Every compared pair: the single-pair outputs in its own folder. Pairs are independent, so
+  // their figures render in parallel (gnuplot processes, one per thread).
+  const std::size_t np = mc.pairs().size();
+  std::vector<std::string> folders(np);
+  std::vector<json> pair_json(np);
+  std::vector<std::string> errors(np);
+#pragma omp parallel for schedule(dynamic)
+  for (long li = 0; li < static_cast<long>(np); ++li) {
+    const std::size_t i = static_cast<std::size_t>(li);
+    try {
+      pair_json[i] = write_pair(mc.pairs()[i], i, exps, sims, fo, ctx, dir, folders[i]);
+    } catch (const std::exception& e) {
+      errors[i] = e.what();
     }
-    folders[i] = pair_folder(i, ep, sp);
-    const std::string sub = dir + "/" + folders[i];
-    fs::create_directories(sub);
-    FigureWriter fw(fo);
-    fw.write(p.result, *exps[p.exp], *sims[p.sim], sub);
-    ReportContext c = ctx;
-    c.warnings = p.result.warnings;
-    for (const auto& x : fw.warnings()) c.warnings.push_back(x);
-    write_reports(p.result, fw.figures(), c, sub);
-    json jp = report_json(p.result, fw.figures(), c);
-    jp["exp"] = ep;
-    jp["sim"] = sp;
-    jp["compared"] = true;
-    jp["folder"] = folders[i];
-    pairs.push_back(std::move(jp));
   }
+  for (const auto& e : errors)
+    if (!e.empty()) throw Error(e);
+  json pairs = json::array();
+  for (auto& j : pair_json) pairs.push_back(std::move(j));
   // 2. Per experiment: the ranking and the Fig. 9/10 panels.
   Terminals term;
   if (fo.render) term = probe_terminals(fo.gnuplot);
