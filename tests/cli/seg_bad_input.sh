@@ -31,6 +31,14 @@ head -c 32768 /dev/zero | tr '\0' 'd' >> "$S/const.mha"; expect 3 constant "$S/c
 printf 'ObjectType = Image\nNDims = 3\nDimSize = 32 32 32\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n' > "$S/nospacing.mha"
 head -c 32768 /dev/urandom >> "$S/nospacing.mha"; expect 3 no_voxel_size "$S/nospacing.mha"
 expect 3 no_beads --unit voxel "$S/nospacing.mha"
+# Header counts that ITK's MetaIO and NRRD parsers do not bound (AFL++ found MetaIO spinning on the
+# first one): refused before ITK reads the header.
+printf 'ObjectType = Image\nNDims =77777777777777777777777 3\nDimSize = 4 4 4\nElementSpacing = 0.1 0.1 0.1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n' > "$S/ndims.mha"
+head -c 64 /dev/urandom >> "$S/ndims.mha"; expect 3 ndims_huge "$S/ndims.mha"
+printf 'ObjectType = Image\nNDims = 3\nDimSize = 4 4\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n' > "$S/sizes.mha"
+head -c 64 /dev/urandom >> "$S/sizes.mha"; expect 3 dimsize_count "$S/sizes.mha"
+printf 'NRRD0004\ntype: uchar\ndimension: 999999999999\nsizes: 4 4 4\nencoding: raw\n\n' > "$S/dim.nrrd"
+head -c 64 /dev/urandom >> "$S/dim.nrrd"; expect 3 nrrd_dimension "$S/dim.nrrd"
 expect 3 wrong_diameter "$S/good.tif" --diameter 5
 expect 2 bad_option "$S/good.tif" --slab 3/2
 exit $fail

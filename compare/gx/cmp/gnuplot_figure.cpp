@@ -5,12 +5,16 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <sstream>
 
 #include "gx/errors.hpp"
 #include "gx/interrupt.hpp"
 
 namespace gx::cmp {
+
+static Terminals probe_once(const std::string& gnuplot);  // the `gnuplot -e "set terminal"` query
 
 Palette parse_palette(const std::string& text) {
   if (text == "default") return Palette::standard;
@@ -29,6 +33,15 @@ const char* palette_name(Palette p) {
 }
 
 Terminals probe_terminals(const std::string& gnuplot) {
+  // Asked once per executable and process: a comparison of many pairs writes many figure sets.
+  static std::mutex mutex;
+  static std::map<std::string, Terminals> known;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (auto it = known.find(gnuplot); it != known.end()) return it->second;
+  return known[gnuplot] = probe_once(gnuplot);
+}
+
+static Terminals probe_once(const std::string& gnuplot) {
   Terminals t;
   const std::string cmd = gnuplot + " -e 'set terminal' 2>&1";
   FILE* p = ::popen(cmd.c_str(), "r");

@@ -363,9 +363,57 @@ void read_tiff_pages(const TiffSource& s, Volume& v, int zb, int ze) {
   if (t) TIFFClose(t);
 }
 
+// The counts of a MetaImage or NRRD header, checked before ITK parses it: MetaIO took
+// "NDims = 77777777777777777777777" for a dimension count and did not return (found by AFL++,
+// tests/fuzz/fuzz_volume_mha). NDims / dimension must be 3 or 4 and DimSize / sizes as many
+// integers in [1, 2^20].
+void precheck_header(const std::string& path, bool nrrd) {
+  std::ifstream h(path, std::ios::binary);
+  std::string line;
+  long ndims = -1;
+  std::vector<std::string> sizes;
+  auto words = [](const std::string& v) {
+    std::istringstream is(v);
+    std::vector<std::string> w;
+    for (std::string t; is >> t;) w.push_back(t);
+    return w;
+  };
+  auto small_int = [](const std::string& t, long lo, long hi, long* out) {
+    if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos) return false;
+    *out = std::stol(t);
+    return *out >= lo && *out <= hi;
+  };
+  for (int n = 0; n < 200 && std::getline(h, line); ++n) {
+    if (nrrd && line.empty()) break;  // end of an attached NRRD header
+    const std::string l = lower(line);
+    const auto sep = line.find_first_of(nrrd ? ":" : "=");
+    if (sep == std::string::npos) continue;
+    std::string key = l.substr(0, sep);
+    while (!key.empty() && (key.back() == ' ' || key.back() == '\t')) key.pop_back();
+    const std::string value = line.substr(sep + 1);
+    if (key == (nrrd ? "dimension" : "ndims")) {
+      const auto w = words(value);
+      if (w.size() != 1 || !small_int(w[0], 3, 4, &ndims))
+        throw InputError(path, std::string(nrrd ? "dimension" : "NDims") + " = '" + value.substr(0, 40) +
+                                   "' in the header, not 3 (a 3D volume is needed)");
+    }
+    if (key == (nrrd ? "sizes" : "dimsize")) sizes = words(value);
+    if (!nrrd && key == "elementdatafile") break;  // the data follow
+  }
+  if (ndims < 0) return;  // ITK reports a missing count itself
+  long v = 0;
+  if (static_cast<long>(sizes.size()) != ndims)
+    throw InputError(path, "the header gives " + std::to_string(sizes.size()) + " sizes for " + std::to_string(ndims) +
+                               " dimensions");
+  for (const auto& t : sizes)
+    if (!small_int(t, 1, 1L << 20, &v))
+      throw InputError(path, "size '" + t.substr(0, 40) + "' in the header is not an integer in [1, 1048576]");
+}
+
 // NRRD / MetaImage through ITK's ImageIO (no templates: quick to compile).
 itk::ImageIOBase::Pointer itk_io(const std::string& path) {
   const std::string e = extension(path);
+  precheck_header(path, e == ".nrrd" || e == ".nhdr");
   itk::ImageIOBase::Pointer io;
   if (e == ".nrrd" || e == ".nhdr") io = itk::NrrdImageIO::New();
   else io = itk::MetaImageIO::New();
