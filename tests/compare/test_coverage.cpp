@@ -95,6 +95,10 @@ struct Case {
   // Optional: the same statistic as a callback on index lists into two given samples, computed
   // without copying and sorting every resample (the 1D cases; checked equal to `distance` below).
   std::function<Statistic(const std::vector<T>&, const std::vector<T>&)> fast = nullptr;
+  // Statistics that subsample (compare's energy distance, 500 points a side): the full-size
+  // plug-in, and the subsample size m; the replicates are scaled as compare scales them.
+  std::function<Statistic(const std::vector<T>&, const std::vector<T>&)> full = nullptr;
+  std::size_t subsample = 0;
 };
 
 // W1 and KS of resamples from counts on the presorted samples (O(n) per resample).
@@ -165,8 +169,15 @@ Tally run_case(const Case<T>& c, std::size_t n, int R, uint64_t seed, int permut
     const Statistic pool = c.fast ? c.fast(pooled, pooled) : Statistic([&](const IndexList& ia, const IndexList& ib) {
       return c.distance(pick(pooled, ia), pick(pooled, ib));
     });
-    const Interval iv = bootstrap_interval(n, n, two, bo);
-    const PermutationTest pt = permutation_test(n, n, pool, po);
+    BootstrapOptions bopt = bo;
+    Statistic plug;
+    if (c.full && c.subsample && n > c.subsample) {
+      bopt.subsample_ratio = static_cast<double>(c.subsample) / static_cast<double>(n);  // equal sides
+      plug = c.full(a, b);
+    }
+    const Interval iv = bootstrap_interval(n, n, two, bopt, plug ? &plug : nullptr);
+    PermutationTest pt = permutation_test(n, n, pool, po);
+    pt.null_q95 *= bopt.subsample_ratio;
     t.covered += iv.lo <= t.truth && t.truth <= iv.hi;
     t.covered_basic += iv.basic_lo <= t.truth && t.truth <= iv.basic_hi;
     t.covered_pct += iv.pct_lo <= t.truth && t.truth <= iv.pct_hi;
@@ -332,7 +343,8 @@ TEST(Coverage, Q6W4LikeJsAndEnergy) {
   EnergyOptions eo;
   eo.max_pairs = 2.5e5;  // compare's bootstrap setting (exact up to 500 x 500 points)
   auto energy = [eo](const std::vector<Point2>& x, const std::vector<Point2>& y) { return energy_distance(x, y, eo); };
-  auto fast_energy = [](const std::vector<Point2>& s1, const std::vector<Point2>& s2) {
+  auto energy_on = [](bool subsampled) {
+  return [subsampled](const std::vector<Point2>& s1, const std::vector<Point2>& s2) {
     std::vector<Point2> all = s1;
     all.insert(all.end(), s2.begin(), s2.end());
     auto se = std::make_shared<SupportEnergy>(all, std::vector<Point2>{});
@@ -349,10 +361,14 @@ TEST(Coverage, Q6W4LikeJsAndEnergy) {
       v.resize(500);
       return v;
     };
-    return Statistic([se, sub, k1 = se->support_of(s1), k2 = se->support_of(s2)](const IndexList& ia, const IndexList& ib) {
-      return se->energy(se->weights(k1, sub(ia)), se->weights(k2, sub(ib)));
+    return Statistic([se, sub, subsampled, k1 = se->support_of(s1), k2 = se->support_of(s2)](const IndexList& ia,
+                                                                                              const IndexList& ib) {
+      return subsampled ? se->energy(se->weights(k1, sub(ia)), se->weights(k2, sub(ib)))
+                        : se->energy(se->weights(k1, ia), se->weights(k2, ib));
     });
   };
+  };
+  auto fast_energy = energy_on(true), exact_energy = energy_on(false);
   // JS of resamples: compare's Density2D with each distinct support point added once, weighted by
   // its multiplicity (O(M) kernels per resample instead of O(n)).
   auto fast_js = [](const std::vector<Point2>& s1, const std::vector<Point2>& s2) {
@@ -377,9 +393,9 @@ TEST(Coverage, Q6W4LikeJsAndEnergy) {
       {"JS(W4,Q6) same", js, a, same, fast_js},
       {"JS(W4,Q6) near", js, a, near, fast_js},
       {"JS(W4,Q6) far", js, a, far, fast_js},
-      {"energy(W4,Q6) same", energy, a, same, fast_energy},
-      {"energy(W4,Q6) near", energy, a, near, fast_energy},
-      {"energy(W4,Q6) far", energy, a, far, fast_energy},
+      {"energy(W4,Q6) same", energy, a, same, fast_energy, exact_energy, 500},
+      {"energy(W4,Q6) near", energy, a, near, fast_energy, exact_energy, 500},
+      {"energy(W4,Q6) far", energy, a, far, fast_energy, exact_energy, 500},
   };
   study(cases, {300, 1000, 5000}, 50);  // P = 50: enough for uniformity, half the cost of the 2D statistics
 }

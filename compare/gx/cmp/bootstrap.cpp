@@ -21,7 +21,8 @@ double quantile(std::vector<double> values, double q) {
   return values[lo] + (h - static_cast<double>(lo)) * (values[hi] - values[lo]);
 }
 
-Interval bootstrap_interval(std::size_t na, std::size_t nb, const Statistic& f, const BootstrapOptions& options) {
+Interval bootstrap_interval(std::size_t na, std::size_t nb, const Statistic& f, const BootstrapOptions& options,
+                            const Statistic* plug_in) {
   if (na == 0 || nb == 0) throw Error("bootstrap: empty sample");
   if (options.replicates < 0) throw UsageError("bootstrap: negative number of replicates");
   if (!(options.level > 0.0 && options.level < 1.0)) throw UsageError("bootstrap: level must be in (0, 1)");
@@ -29,7 +30,7 @@ Interval bootstrap_interval(std::size_t na, std::size_t nb, const Statistic& f, 
   std::iota(all_a.begin(), all_a.end(), std::size_t{0});
   std::iota(all_b.begin(), all_b.end(), std::size_t{0});
   Interval out;
-  out.value = f(all_a, all_b);
+  out.value = plug_in ? (*plug_in)(all_a, all_b) : f(all_a, all_b);
   out.replicates = options.replicates;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   out.estimate = out.value;
@@ -55,15 +56,18 @@ Interval bootstrap_interval(std::size_t na, std::size_t nb, const Statistic& f, 
   out.pct_hi = quantile(reps, 1.0 - alpha);
   const double mean = std::accumulate(reps.begin(), reps.end(), 0.0) / B;
   const double floor = options.nonnegative ? 0.0 : -std::numeric_limits<double>::infinity();
-  out.estimate = std::max(floor, 2.0 * out.value - mean);
-  out.basic_lo = std::max(floor, 2.0 * out.value - out.pct_hi);
-  out.basic_hi = std::max(floor, 2.0 * out.value - out.pct_lo);
+  const double r = std::clamp(options.subsample_ratio, 1e-9, 1.0);
+  // Replicate deviations scaled from the subsample size to the full size (r = 1: unscaled).
+  out.estimate = std::max(floor, out.value - r * (mean - out.value));
+  out.basic_lo = std::max(floor, out.estimate - std::sqrt(r) * (out.pct_hi - mean));
+  out.basic_hi = std::max(floor, out.estimate + std::sqrt(r) * (mean - out.pct_lo));
+  if (r < 1.0) out.pct_lo = out.pct_hi = nan;  // replicates at another size: no percentile interval
   out.se = nan;
   out.lo = out.hi = nan;
   if (B >= 2) {
     double ss = 0.0;
     for (double v : reps) ss += (v - mean) * (v - mean);
-    out.se = std::sqrt(ss / (B - 1));
+    out.se = std::sqrt(r) * std::sqrt(ss / (B - 1));
     const double z = boost::math::quantile(boost::math::normal(), 0.5 + 0.5 * options.level);
     out.lo = std::max(floor, out.estimate - z * out.se);
     out.hi = std::max(floor, out.estimate + z * out.se);

@@ -34,6 +34,12 @@ struct BootstrapOptions {
   double level = 0.95;   // two-sided percentile interval
   uint64_t seed = 20240611;
   bool nonnegative = true;  // a distance: estimate and interval clipped at 0 (false: signed, e.g. differences)
+  // Statistics that subsample for speed (the energy distance): r = (1/na + 1/nb) / (1/ma + 1/mb)
+  // for subsamples of ma, mb points (1: none). The replicates then have the bias and variance of
+  // size m, and are scaled to the full sizes, as for a V-statistic (bias and variance ~ 1/n):
+  //   estimate = D - r (mean(D*) - D),  se = sqrt(r) se(D*),
+  // with D the full-size plug-in (bootstrap_interval's `plug_in`).
+  double subsample_ratio = 1.0;
 };
 
 struct Interval {
@@ -49,7 +55,9 @@ struct Interval {
 // Resamples A (size na) and B (size nb) independently with replacement, B times. q_lo, q_hi are
 // the (1-level)/2 and (1+level)/2 empirical quantiles of the replicates (linear interpolation
 // between order statistics, type 7); see the header comment for the interval.
-Interval bootstrap_interval(std::size_t na, std::size_t nb, const Statistic& f, const BootstrapOptions& options);
+// plug_in (optional): the statistic on the full samples when f subsamples (subsample_ratio < 1).
+Interval bootstrap_interval(std::size_t na, std::size_t nb, const Statistic& f, const BootstrapOptions& options,
+                            const Statistic* plug_in = nullptr);
 
 struct NoiseFloor {
   double mean = 0.0;  // mean over the splits of f(half 1, half 2)

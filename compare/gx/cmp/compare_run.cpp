@@ -203,8 +203,23 @@ void CompareRun::assess_distributions(MatchedState& m, const SideFrame& E, const
   m.ks_s6 = x.interval, m.p_ks_s6 = x.test;
   x = assess(na, nb, js, bo, next());
   m.js_q6w4 = x.interval, m.p_js_q6w4 = x.test;
-  x = assess(na, nb, en, bo, next());
-  m.energy_q6w4 = x.interval, m.p_energy_q6w4 = x.test;
+  {
+    // The replicates subsample (energy_bootstrap); the plug-in is the full-size statistic, and the
+    // replicates' bias and spread are scaled to the full sizes (bootstrap.hpp, subsample_ratio).
+    const double mp = options_.energy_bootstrap.max_pairs, side = std::floor(std::sqrt(mp));
+    const double ma = double(na) * double(nb) > mp ? std::min<double>(na, side) : na;
+    const double mb = double(na) * double(nb) > mp ? std::min<double>(nb, side) : nb;
+    BootstrapOptions ebo = bo;
+    ebo.subsample_ratio = (1.0 / na + 1.0 / nb) / (1.0 / ma + 1.0 / mb);
+    const EnergyOptions full{2.5e7, options_.energy.seed};  // exact up to 5000 x 5000 particles
+    const Statistic en_full = separate(Statistic([&](const IndexList& a, const IndexList& b) {
+      return energy_distance(points_of(w4, q6, a), points_of(w4, q6, b), full);
+    }), na);
+    m.energy_q6w4 = bootstrap_interval(na, nb, separate(en, na), ebo, &en_full);
+    m.p_energy_q6w4 = permutation_test(na, nb, en, next());  // observed and permuted at the same sizes
+    m.p_energy_q6w4.null_q95 *= ebo.subsample_ratio;        // the noise floor at the full sizes
+    m.p_energy_q6w4.null_mean *= ebo.subsample_ratio;
+  }
   // Class fractions: the signed difference f_sim - f_exp (not clipped), tested by |difference|.
   std::vector<int> bins;
   for (int32_t c : E.cls) bins.push_back(class_bin(c));
