@@ -6,7 +6,7 @@
 # Usage: tools/fuzz.sh [SECONDS_PER_TARGET] [TARGET ...]
 # (default 60 s, every target). Starts from tests/fuzz/corpus/TARGET (kept as it is; new inputs go
 # to ${GX_FUZZ_DIR:-build-fuzz}/corpus/TARGET), prints one line per target (runs, executions per
-# second, corpus size, findings) and exits 1 when any target found a crash, sanitizer report,
+# second, corpus size, findings of this run) and exits 1 when any target found a crash, sanitizer report,
 # timeout (> 10 s per input) or out-of-memory (> 2 GB); the reproducers are in
 # build-fuzz/findings/TARGET/ (libFuzzer) or build-fuzz-afl/out/TARGET/default/{crashes,hangs}/.
 set -euo pipefail
@@ -52,11 +52,12 @@ if [ ${#want_lf[@]} -gt 0 ]; then
   for t in "${want_lf[@]}"; do
     work="$build/corpus/$t" findings="$build/findings/$t" log="$build/fuzz_$t.log"
     mkdir -p "$work" "$findings"
+    marker="$build/.start_$t"; touch "$marker"  # findings of this run only (older ones are kept)
     (cd "$findings" && "$build/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
        -print_final_stats=1 "$work" "$here/tests/fuzz/corpus/$t" > "$log" 2>&1) || true
     runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
     rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
-    report "$t" "$runs" "$rate" "$(ls "$work" | wc -l)" "$(ls "$findings" | wc -l)" "$log"
+    report "$t" "$runs" "$rate" "$(ls "$work" | wc -l)" "$(find "$findings" -type f -newer "$marker" | wc -l)" "$log"
   done
 fi
 
@@ -76,10 +77,11 @@ if [ ${#want_afl[@]} -gt 0 ]; then
     out="$build_afl/out/$t" log="$build_afl/fuzz_$t.log"
     # A second run continues from the first one's queue (-i -).
     seeds="$here/tests/fuzz/corpus/$t"; [ -d "$out/default/queue" ] && seeds=-
+    marker="$build_afl/.start_$t"; touch "$marker"
     (cd "$build_afl" && afl-fuzz -i "$seeds" -o "$out" -m none -t 10000 -V "$seconds" -- "$build_afl/fuzz/fuzz_$t" > "$log" 2>&1) || true
     stats="$out/default/fuzzer_stats"
     get() { grep -E "^$1 *:" "$stats" 2> /dev/null | sed 's/.*: *//' | cut -d. -f1 || echo 0; }
-    n=$(( $(ls "$out/default/crashes" 2> /dev/null | grep -c '^id' || true) + $(ls "$out/default/hangs" 2> /dev/null | grep -c '^id' || true) ))
+    n=$(find "$out/default/crashes" "$out/default/hangs" -type f -name 'id*' -newer "$marker" 2> /dev/null | wc -l)
     [ -f "$stats" ] || { echo "    afl-fuzz did not start: $(tail -3 "$log")"; found=1; continue; }
     report "$t" "$(get execs_done)" "$(get execs_per_sec)" "$(get corpus_count)" "$n" "$log"
   done
