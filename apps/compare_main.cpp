@@ -227,7 +227,7 @@ int main(int argc, char** argv) {
     app.add_option("--palette", palette, "colours: default (colour-blind safe: viridis, Okabe-Ito classes) | paper (rainbow) | cb (default with an orange simulation)")->capture_default_str();
     app.add_flag("--no-figures", no_figures, "write figure data and scripts but do not run gnuplot");
     app.add_option("--seed", seed, "seed of the bootstrap, the noise floor and the subsampling")->capture_default_str();
-    app.add_flag("--force", force, "compare an experiment and a simulation in different containers (shape, or radius > 2 % apart in units of d)");
+    app.add_flag("--force", force, "compare an experiment and a simulation in different containers (shape, or radius > 2 % apart in units of d) or length units (then in units of d)");
     app.add_flag("--units-d", units_d, "compare sides whose length units or diameters disagree in units of d");
     app.add_option("--frequency", frequency, "vibration frequency in Hz for the period count (default: from the simulation's parameters)");
     app.add_option("--timestep", timestep, "simulation time step in s: time = step * DT (for dumps, which carry steps only)")->check(CLI::NonNegativeNumber);

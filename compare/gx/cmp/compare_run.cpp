@@ -389,16 +389,22 @@ void CompareRun::compute(const SideLoader& exp, const SideLoader& sim) {
   const std::string ue = r.exp_info.length_unit, us = r.sim_info.length_unit;
   r.d_exp = r.exp_info.mean_diameter;
   r.d_sim = r.sim_info.mean_diameter;
-  if (dimensionless(ue) != dimensionless(us) && !options_.units_d)
-    throw InputError(sim.info().path, "mismatched units: the experiment is in '" + ue + "', the simulation in '" + us +
-                                          "' (pass --units-d to compare both in units of their particle diameter)");
+  // Lengths that cannot be compared without a scale are refused naming both files, unless
+  // --units-d (each side in units of its particle diameter) or --force (the same, said first).
+  const std::string both = exp.info().path + " and " + sim.info().path;
+  const bool scale = options_.units_d || options_.force;
+  auto refuse_or_force = [&](const std::string& problem) {
+    if (!scale) throw InputError(both, problem + " (pass --units-d to compare both in units of their particle diameter)");
+    if (!options_.units_d) r.warnings.insert(r.warnings.begin(), "FORCED: " + problem + "; compared in units of d (--force)");
+  };
+  if (dimensionless(ue) != dimensionless(us))
+    refuse_or_force("mismatched units: the experiment is in '" + ue + "', the simulation in '" + us + "'");
   if (r.d_exp > 0 && r.d_sim > 0) {
     const double ratio = std::max(r.d_exp, r.d_sim) / std::min(r.d_exp, r.d_sim);
-    if (ratio > options_.diameter_ratio_max && !options_.units_d)
-      throw InputError(sim.info().path,
-                       fmt("mismatched units: particle diameters differ by a factor %.4g (experiment d = %.6g, "
-                           "simulation d = %.6g); check the length units or pass --units-d",
-                           ratio, r.d_exp, r.d_sim));
+    if (ratio > options_.diameter_ratio_max)
+      refuse_or_force(fmt("mismatched units: particle diameters differ by a factor %.4g (experiment d = %.6g, "
+                          "simulation d = %.6g); check the length units",
+                          ratio, r.d_exp, r.d_sim));
     if (ratio - 1.0 > options_.diameter_tolerance)
       r.warnings.push_back(fmt("particle diameters differ (experiment d = %.6g, simulation d = %.6g, ratio %.4f): "
                                "continuing in units of d",
