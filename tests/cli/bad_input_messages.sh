@@ -22,7 +22,7 @@ printf '5\nLattice="10 0 0 0 10 0 0 0 10" Properties=species:S:1:pos:R:3 diamete
 "$BIN/gx-convert" few.xyz -o few.h5 -q && cp few.h5 renamed.h5
 expect3 "^analyze: bad input: renamed.h5: need at least 13 particles" "$BIN/analyze" renamed.h5
 { printf 'ObjectType = Image\nNDims = 3\nDimSize = 4 4 -4\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n'; head -c 64 /dev/zero; } > neg.mha
-expect3 "neg.mha: dimension 2 of the header is -4" "$BIN/xct2centroids" neg.mha -o n.h5 --voxel-size 0.1
+expect3 "neg.mha: size '-4' in the header is not an integer in \[1, 1048576\]" "$BIN/xct2centroids" neg.mha -o n.h5 --voxel-size 0.1
 printf 'ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\nElementDataFile = /etc\n' > etc.mha
 expect3 "etc.mha: its data file /etc is not a regular file" "$BIN/xct2centroids" etc.mha -o n.h5 --voxel-size 0.1
 printf '2\nProperties=species:S:1:pos:R:3:radius:R:1\nP 0 0 0 0.5\nP 2 0 0 0.5\n2\nProperties=species:S:1:pos:R:3:radius:R:1\nP 0 0 0 0.6\nP 2 0 0 0.5\n' > rad.xyz
