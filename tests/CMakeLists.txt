@@ -21,7 +21,13 @@ function(gx_add_test_folder folder)
   target_link_libraries(${exe} PRIVATE ${ARGN} GTest::gtest_main)
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${exe} PRIVATE ${GX_TEST_DEFS})
-  gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${folder})
+  # The compare folder holds the coverage study (Coverage.*, R = 400 repeats: minutes, not seconds);
+  # its tests get 30 minutes instead of tools/test.sh's 10.
+  set(timeout 600)
+  if(folder STREQUAL "compare")
+    set(timeout 1800)
+  endif()
+  gtest_discover_tests(${exe} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${folder} TIMEOUT ${timeout})
 endfunction()
 
 gx_add_test_folder(io gx::io gx::ana)
