@@ -101,14 +101,6 @@ std::vector<Point2> points_of(const std::vector<double>& w4, const std::vector<d
   return out;
 }
 
-int class_bin(int32_t c) {
-  if (c == gx::ana::kClassHCP) return 0;
-  if (c == gx::ana::kClassFCC) return 1;
-  if (c == gx::ana::kClassSurfaceHexagon) return 2;
-  if (c == gx::ana::kClassBCC) return 3;
-  return 4;
-}
-
 std::vector<double> slice(const std::vector<double>& v, std::size_t a, std::size_t b) {
   return std::vector<double>(v.begin() + static_cast<long>(a), v.begin() + static_cast<long>(b) + 1);
 }
@@ -346,17 +338,18 @@ const char* class_bin_name(int bin) {
   return bin >= 0 && bin < kNumClassBins ? names[bin] : "?";
 }
 
+int class_bin(int32_t c) {
+  if (c == gx::ana::kClassHCP) return 0;
+  if (c == gx::ana::kClassFCC) return 1;
+  if (c == gx::ana::kClassSurfaceHexagon) return 2;
+  if (c == gx::ana::kClassBCC) return 3;
+  return 4;
+}
+
 ClassFractions class_fractions(const std::vector<int32_t>& cls) {
   ClassFractions f{};
   if (cls.empty()) return f;
-  for (int32_t c : cls) {
-    int bin = 4;
-    if (c == gx::ana::kClassHCP) bin = 0;
-    else if (c == gx::ana::kClassFCC) bin = 1;
-    else if (c == gx::ana::kClassSurfaceHexagon) bin = 2;
-    else if (c == gx::ana::kClassBCC) bin = 3;
-    f[bin] += 1.0;
-  }
+  for (int32_t c : cls) f[class_bin(c)] += 1.0;
   for (auto& v : f) v /= static_cast<double>(cls.size());
   return f;
 }

@@ -72,6 +72,7 @@ struct DistanceSet {
 // Structure-class fractions over included particles, order HCP, FCC, surface hexagon, BCC, other.
 constexpr int kNumClassBins = 5;
 const char* class_bin_name(int bin);
+int class_bin(int32_t structure_class);  // the bin of a gx::ana StructureClass (4: other)
 using ClassFractions = std::array<double, kNumClassBins>;
 ClassFractions class_fractions(const std::vector<int32_t>& cls);
 

@@ -16,14 +16,6 @@
 namespace gx::cmp {
 namespace {
 
-int class_bin(int32_t c) {
-  if (c == gx::ana::kClassHCP) return 0;
-  if (c == gx::ana::kClassFCC) return 1;
-  if (c == gx::ana::kClassSurfaceHexagon) return 2;
-  if (c == gx::ana::kClassBCC) return 3;
-  return 4;
-}
-
 std::string num(double v) { return gp_num(v); }
 
 std::string matched_suffix(std::size_t i, std::size_t n) { return n > 1 ? "_m" + std::to_string(i) : ""; }
