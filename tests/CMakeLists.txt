@@ -35,6 +35,7 @@ gx_add_test_folder(analysis gx::ana gx::io)
 gx_add_test_folder(sim gx::sim gx::ana gx::io)
 gx_add_test_folder(segmentation gx::seg gx::ana gx::io)
 gx_add_test_folder(compare gx::cmp gx::ana gx::io)
+gx_add_test_folder(study gx::study gx::sim gx::cmp gx::ana gx::io)
 
 # End-to-end command-line tests: each script gets the bin dir, the test-data dir and a scratch dir.
 file(GLOB GX_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
@@ -46,4 +47,17 @@ foreach(script ${GX_CLI_TESTS})
   # Exit 77: the tool the script needs is missing. ctest reports it SKIPPED (never a pass), and
   # tools/test.sh fails when any test was skipped.
   set_tests_properties(cli.${name} PROPERTIES LABELS cli SKIP_RETURN_CODE 77)
+endforeach()
+# The Slurm test's jobs run on the local Slurm's CPUs, outside ctest's -j accounting: alone, so that
+# the timing-sensitive tests (a demsim with 2 spinning threads) do not share those cores with it.
+if(TEST cli.study_slurm)
+  set_tests_properties(cli.study_slurm PROPERTIES RUN_SERIAL TRUE)
+endif()
+# Tests that keep both cores busy (a study on 2 cores; demsim --threads 2 in the docs' commands)
+# say so, so that ctest -j2 runs them alone: a 2-thread demsim on a core shared with another
+# process ran 27x slower (1.5e6 instead of 4e7 particle-steps/s, measured 2026-12-22).
+foreach(t cli.study_mini cli.study_report_browser cli.docs_commands)
+  if(TEST ${t})
+    set_tests_properties(${t} PROPERTIES PROCESSORS 2)
+  endif()
 endforeach()

@@ -5,7 +5,7 @@ usage: docs_commands.py BIN_DIR SCRATCH_DIR [--only SUBSTRING] [--timeout S] | -
 
 Only fences whose info string is `sh` are run; plain ``` blocks (synopses with placeholders,
 outputs) are not. The blocks of one file run in order in one scratch folder per file, so a later
-block may use what an earlier one made. That folder holds a copy of sample_data/, links to bench/
+block may use what an earlier one made. That folder holds a copy of sample_data/, links to bench/, studies/
 and to the build tree (`build`, the parent of BIN_DIR), as the repository root would; PATH starts
 with a folder of links to every tool under its own name and its gx- alias, as installed.
 
@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-TOOLS = ["analyze", "compare", "demsim", "xct2centroids", "xct-synth", "gx-convert"]
+TOOLS = ["analyze", "compare", "demsim", "xct2centroids", "xct-synth", "gx-convert", "gx-study"]
 MARKER = re.compile(r"^\s*<!--\s*docs-test:(.*?)-->\s*$")
 FENCE = re.compile(r"^(\s*)(`{3,}|~{3,})\s*([^`\s]*)")
 
@@ -115,6 +115,7 @@ def prepare(folder, bin_dir):
     work.mkdir()
     shutil.copytree(REPO / "sample_data", work / "sample_data")
     (work / "bench").symlink_to(REPO / "bench")
+    (work / "studies").symlink_to(REPO / "studies")
     (work / "build").symlink_to(bin_dir.parent)
     return work
 

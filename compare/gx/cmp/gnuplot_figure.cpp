@@ -135,7 +135,7 @@ void GnuplotWriter::script(FigureRecord& rec, int w, int h, const std::string& s
   const std::string gp = rec.name + ".gp";
   {
     std::ofstream f = open(rec, gp);
-    f << "# granxtal compare: " << rec.title << "\n"
+    f << "# granxtal " << opt_.tool << ": " << rec.title << "\n"
       << "# Restyle freely and re-run in this folder: gnuplot " << gp << "\n"
       << "# Data: " << rec.name << "*.dat (columns named in each file's header).\n"
       << "reset\n" << col_.palette << "\n"

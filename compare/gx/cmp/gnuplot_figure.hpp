@@ -18,6 +18,7 @@ struct FigureOptions {
   Palette palette = Palette::standard;
   bool render = true;               // false: write .dat and .gp only
   std::string gnuplot = "gnuplot";  // executable
+  std::string tool = "compare";     // named in each script's first line
 };
 
 struct FigureRecord {

@@ -36,6 +36,7 @@ const Key kKeys[] = {
     {"contact.limit_force", Type::boolean, "false", "LIGGGHTS limitForce"},
     {"gravity", Type::real, "9.8", "g (m/s^2)"},
     {"vibration.amplitude", Type::real, "0.00023", "A (m)"},
+    {"vibration.amplitude_d", Type::real, "0", "A in particle diameters; > 0 overrides vibration.amplitude (A = this x d)"},
     {"vibration.frequency", Type::real, "50", "f (Hz)"},
     {"vibration.periods", Type::integer, "1000", "P"},
     {"lid.enabled", Type::boolean, "true", "free lid on the top layer while vibrating and relaxing"},
@@ -187,7 +188,7 @@ void flatten(const toml::table& t, const std::string& prefix, std::vector<std::p
 }
 }  // namespace
 
-void Config::load_toml(const std::string& path) {
+void Config::load_toml(const std::string& path, const std::string& section) {
   toml::table tbl;
   try {
     tbl = toml::parse_file(path);
@@ -197,7 +198,13 @@ void Config::load_toml(const std::string& path) {
     throw InputError(path, s.str());
   }
   std::vector<std::pair<std::string, std::string>> kv;
-  flatten(tbl, "", kv, path);
+  if (section.empty()) {
+    flatten(tbl, "", kv, path);
+  } else if (const auto* sub = tbl[section].as_table()) {
+    flatten(*sub, "", kv, path);
+  } else if (tbl.contains(section)) {
+    throw InputError(path, "[" + section + "] must be a table of protocol keys");
+  }
   // The preset first, so that explicit keys of the file override it.
   for (const auto& [k, v] : kv)
     if (k == "preset") set_value(k, v, path);

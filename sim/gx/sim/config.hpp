@@ -15,8 +15,9 @@ class Config {
   Config();  // defaults: Table 1 with preset D30
   // Table 1 presets D30, D40, D50, D60 (container diameter and height); UsageError otherwise.
   void apply_preset(const std::string& name);
-  // Reads a TOML file; InputError(path, problem) for syntax errors, unknown keys, bad values.
-  void load_toml(const std::string& path);
+  // Reads a TOML file (or only its table `section`, e.g. a study file's [base]); InputError(path,
+  // problem) for syntax errors, unknown keys, bad values. A missing section adds nothing.
+  void load_toml(const std::string& path, const std::string& section = "");
   // "key=value"; UsageError for unknown keys or bad values.
   void set(const std::string& assignment);
   void set_value(const std::string& key, const std::string& value, const std::string& source);
@@ -26,7 +27,11 @@ class Config {
   bool get_bool(const std::string& key) const;
   std::string get_string(const std::string& key) const;
   const std::map<std::string, std::string>& values() const { return values_; }
-  void set_all(const std::map<std::string, std::string>& v) { values_ = v; }
+  // Every key of v over the defaults (a checkpoint of an older version lacks the newer keys).
+  void set_all(const std::map<std::string, std::string>& v) {
+    values_ = Config().values_;
+    for (const auto& [k, x] : v) values_[k] = x;
+  }
   static std::vector<std::string> known_keys();
 
  private:

@@ -52,6 +52,10 @@ RunSettings derive_settings(const Config& c) {
   s.system.gravity = c.get_double("gravity");
   require(s.system.gravity >= 0, "gravity must be >= 0");
   s.amplitude = c.get_double("vibration.amplitude");
+  // Table 1 gives A in units of d (0.1 d, 0.2 d): a study axis over d or a --like run keeps A/d.
+  const double amplitude_d = c.get_double("vibration.amplitude_d");
+  require(amplitude_d >= 0 && amplitude_d < 10, "vibration.amplitude_d must be in [0, 10)");
+  if (amplitude_d > 0) s.amplitude = amplitude_d * d;
   s.frequency = c.get_double("vibration.frequency");
   s.periods = c.get_int("vibration.periods");
   require(s.amplitude >= 0 && s.amplitude < 10 * d, "vibration.amplitude must be in [0, 10 d)");
