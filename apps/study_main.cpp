@@ -33,10 +33,24 @@ std::string exe_dir() {
 int run_study(const std::string& file, const std::string& dir, const std::vector<std::string>& sets,
               gx::study::EngineOptions eng) {
   const gx::study::StudySpec spec = gx::study::load_study(file, sets);
-  gx::study::write_plan(spec, dir, exe_dir());
-  for (const auto& r : spec.runs) eng.job_cores = std::max(eng.job_cores, int(std::stoi(r.config.at("threads"))));
-  for (const auto& b : spec.beds) eng.job_cores = std::max(eng.job_cores, int(std::stoi(b.config.at("threads"))));
-  std::filesystem::create_directories(std::filesystem::path(dir) / "slurm");
+  for (const auto& r : spec.runs) eng.job_cores = std::max(eng.job_cores, gx::study::estimate_resources(r.config).threads);
+  for (const auto& b : spec.beds) eng.job_cores = std::max(eng.job_cores, gx::study::estimate_resources(b.config).threads);
+  // Locally Snakemake would run a T-thread demsim on fewer cores than T, oversubscribing them.
+  if (!eng.slurm && eng.jobs < eng.job_cores)
+    throw gx::UsageError("--jobs " + std::to_string(eng.jobs) + " is below the study's " + std::to_string(eng.job_cores) +
+                         " threads per run: give --jobs " + std::to_string(eng.job_cores) + " or more");
+  // Another gx-study (Snakemake) working in this folder: its plan must not change under it.
+  std::error_code ec;
+  const auto locks = std::filesystem::path(dir) / ".snakemake" / "locks";
+  if (!eng.dry_run && std::filesystem::exists(locks, ec) && !std::filesystem::is_empty(locks, ec))
+    throw gx::UsageError(dir + " is in use by another gx-study run (Snakemake lock in " + locks.string() +
+                         "; if no run is active: snakemake --unlock --directory " + dir + ")");
+  eng.configfile = eng.dry_run ? "study.dry-run.json" : "study.json";
+  gx::study::write_plan(spec, dir, exe_dir(), eng.configfile);
+  if (eng.slurm) {
+    std::filesystem::create_directories(std::filesystem::path(dir) / "slurm", ec);
+    if (ec) throw gx::Error("cannot create " + dir + "/slurm: " + ec.message());
+  }
   if (!eng.quiet)
     std::cerr << "gx-study: " << spec.name << ": " << spec.runs.size() << " runs from " << spec.beds.size()
               << " settled beds; plan in " << dir << "/study.json; " << (eng.slurm ? "Slurm" : "local") << ", "

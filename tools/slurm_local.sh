@@ -73,6 +73,11 @@ NodeName=$host CPUs=$cpus RealMemory=$mem State=UNKNOWN
 PartitionName=gx Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
   mkdir -p /etc/slurm
+  # Never replace a configuration this script did not write (a real cluster's).
+  if [ -e /etc/slurm/slurm.conf ] && [ "$(readlink /etc/slurm/slurm.conf)" != "$dir/slurm.conf" ]; then
+    echo "slurm_local: /etc/slurm/slurm.conf exists and is not ours; not touching it" >&2
+    exit 1
+  fi
   ln -sf "$dir/slurm.conf" /etc/slurm/slurm.conf
 }
 
@@ -82,8 +87,15 @@ case "$cmd" in
     need_packages
     start_munge
     write_config
-    pgrep -x slurmctld >/dev/null || /usr/sbin/slurmctld
-    pgrep -x slurmd >/dev/null || /usr/sbin/slurmd
+    # Ours (their pid files) are restarted so that they read this configuration.
+    for d in slurmctld slurmd; do
+      pid=$(cat "$dir/$d.pid" 2>/dev/null || true)
+      if [ -n "$pid" ] && kill "$pid" 2>/dev/null; then
+        for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+      fi
+    done
+    /usr/sbin/slurmctld
+    /usr/sbin/slurmd
     for _ in $(seq 60); do
       state=$(sinfo -h -o %T 2>/dev/null | head -n 1 || true)
       case "$state" in idle|mixed|allocated) break ;; esac
@@ -94,8 +106,9 @@ case "$cmd" in
     echo "slurm_local: up ($(hostname), $(nproc) CPUs, partition gx)" >&2
     ;;
   stop)
-    pkill -x slurmd 2>/dev/null || true
-    pkill -x slurmctld 2>/dev/null || true
+    for d in slurmd slurmctld; do
+      [ -s "$dir/$d.pid" ] && kill "$(cat "$dir/$d.pid")" 2>/dev/null || true
+    done
     ;;
   status)
     sinfo

@@ -20,6 +20,12 @@ else
   "$bin/demsim" run "$protocol" "$@" -o "$work" --checkpoint "$ckpt" --json "$json" 2>> "$log"
 fi
 rc=$?
+# A checkpoint demsim refuses (exit 3: damaged) would fail every later attempt: set it aside, so
+# that the next attempt starts the run again.
+if [ "$rc" -eq 3 ] && [ -s "$ckpt" ] && grep -q "gx-study: resuming from" "$log" && tail -n 3 "$log" | grep -q "$ckpt"; then
+  mv -f "$ckpt" "$ckpt.refused"
+  echo "gx-study: $ckpt refused by demsim; set aside as $ckpt.refused" >> "$log"
+fi
 if [ "$rc" -eq 0 ]; then
   mv -f "$work" "$out" && rm -f "$ckpt" || rc=1
 fi

@@ -64,6 +64,13 @@ assert len(j["phases"]) == 16 and {p["phase"] for p in j["phases"]} <= {1, 2, 3}
 assert all(f["png"] for f in j["figures"]), [f["name"] for f in j["figures"] if not f["png"]]
 PY
 
+# A report of a partly finished study: every figure is still drawn (missing panels say so).
+mkdir -p part && cp -r $S/study.json $S/runs $S/beds part/ && rm part/runs/"$(ls part/runs | head -1)"/sim.h5
+"$BIN/gx-study" report part -o part_report -q 2> part.log || { cat part.log; fail "report of a partial study exited $?"; }
+ls part_report/*.log > /dev/null 2>&1 && fail "gnuplot failed on a partial study: $(ls part_report/*.log)"
+[ "$(grep -c 'not finished' part_report/index.html)" -ge 1 ] || fail "the unfinished run is not listed"
+[ "$(ls part_report/fig*.png | wc -l)" = 11 ] || fail "figures missing from the partial report"
+
 # A rerun finds nothing to do and touches no output.
 before=$(stat -c %Y $S/runs/*/sim.h5 | sort | md5sum)
 "$BIN/gx-study" run "$ROOT/studies/mini.toml" -o $S --jobs 2 > rerun.log 2>&1 || fail "rerun exited $?"
@@ -75,6 +82,7 @@ sed 's/vibration.amplitude_d = \[0.1, 0.2\]/vibration.amplitude_d = [0.1, 0.2, 0
 "$BIN/gx-study" run more.toml -o $S --jobs 2 --dry-run > dry.log 2>&1 || { tail dry.log; fail "dry run exited $?"; }
 grep -Eq "^vibrate +4 " dry.log || { grep -A12 "Job stats" dry.log; fail "expected 4 vibrate jobs"; }
 grep -Eq "^settle " dry.log && fail "the dry run would settle again"
+"$BIN/gx-study" status $S | grep -q "mini: 8 runs" || fail "the dry run changed the study's plan"
 
 # Bad input and usage.
 printf '[axes]\nmaterial.frction = [0, 1]\n' > bad.toml
@@ -87,6 +95,11 @@ grep -q "bad.toml: \[axes\] material.frction: unknown key" bad.err || { cat bad.
 grep -q "no study.json" st.err || fail "status message"
 "$BIN/gx-study" run "$ROOT/studies/mini.toml" -o x --partition p 2> /dev/null; rc=$?
 [ $rc = 2 ] || fail "--partition without --slurm: exit $rc, expected 2"
+sed 's/^threads = 1/threads = 2/' "$ROOT/studies/mini.toml" > two.toml
+"$BIN/gx-study" run two.toml -o x --jobs 1 2> two.err; rc=$?
+[ $rc = 2 ] && grep -q "below the study's 2 threads" two.err || { cat two.err; fail "--jobs below the threads: exit $rc"; }
+"$BIN/gx-study" run "$ROOT/studies/mini.toml" -o x --slurm --partition 'a;rm' 2> part.err; rc=$?
+[ $rc = 2 ] || fail "a partition with a ';': exit $rc, expected 2"
 "$BIN/gx-study" run "$ROOT/studies/mini.toml" -o x --snakemake /nonexistent/snakemake -q 2> sm.err; rc=$?
 [ $rc = 1 ] && grep -q "cannot start /nonexistent/snakemake" sm.err || { cat sm.err; fail "missing snakemake: exit $rc"; }
 echo "study_mini: ok"

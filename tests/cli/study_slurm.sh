@@ -17,14 +17,19 @@ MINI="$ROOT/studies/mini.toml"
 
 "$BIN/gx-study" run "$MINI" -o local --jobs 2 -q > local.log 2>&1 || { tail -20 local.log; fail "local run exited $?"; }
 
-"$BIN/gx-study" run "$MINI" -o slurm --slurm --jobs 4 --time 30 > slurm1.log 2>&1 &
+"$BIN/gx-study" run "$MINI" -o slurm --slurm --jobs 4 > slurm1.log 2>&1 &
 study=$!
-# Wait for a vibrate job that has written its first checkpoint, find its Slurm job, cancel it.
+cleanup() { kill "$study" 2>/dev/null; scancel --name=gx-study 2>/dev/null; true; }
+trap cleanup EXIT
+# Wait for a vibrate job that has written its first checkpoint and is not near its end (at most
+# 200 of 400 periods), find its Slurm job, cancel it.
 victim="" job=""
-for _ in $(seq 1200); do
+for _ in $(seq 3000); do
   for ck in slurm/runs/*/demsim.h5.ckpt; do
     [ -s "$ck" ] || continue
     victim=$(basename "$(dirname "$ck")")
+    p=$(tr '\r' '\n' < "slurm/runs/$victim/vibrate.log" 2>/dev/null | grep -o "periods [0-9]*/400" | tail -n 1 | grep -o "[0-9]*/" | tr -d /)
+    [ -n "$p" ] && [ "$p" -le 200 ] || { victim=""; continue; }
     job=$(grep -l "runs/$victim/demsim.json" slurm/slurm/*.log 2>/dev/null | head -n 1 | xargs -r basename | sed 's/\.log$//')
     [ -n "$job" ] && squeue -h -j "$job" -o %T 2>/dev/null | grep -q RUNNING && break 2
     victim="" job=""
@@ -36,13 +41,13 @@ echo "cancelling Slurm job $job (run $victim)"
 scancel "$job"
 wait $study; rc=$?
 [ $rc -ne 0 ] || fail "the study with a cancelled job exited 0"
+done_before=$(tr '\r' '\n' < slurm/runs/$victim/vibrate.log | grep "demsim: interrupted" | tail -n 1)
+[ -n "$done_before" ] || fail "demsim did not write its checkpoint on the cancel (no 'interrupted' in its log)"
 "$BIN/gx-study" status slurm > status1.txt
 grep "$victim" status1.txt | grep -q "failed" || { cat status1.txt; fail "status does not show the cancelled run failed"; }
 grep "$victim" status1.txt | grep -q "\[checkpoint\]" || { cat status1.txt; fail "no checkpoint kept"; }
-done_before=$(tr '\r' '\n' < slurm/runs/$victim/vibrate.log | grep "demsim: interrupted" | tail -n 1)
-[ -n "$done_before" ] || fail "demsim did not write its checkpoint on the cancel (no 'interrupted' in its log)"
 
-"$BIN/gx-study" run "$MINI" -o slurm --slurm --jobs 4 --time 30 > slurm2.log 2>&1 || { tail -30 slurm2.log; fail "rerun exited $?"; }
+"$BIN/gx-study" run "$MINI" -o slurm --slurm --jobs 4 > slurm2.log 2>&1 || { tail -30 slurm2.log; fail "rerun exited $?"; }
 grep -q "gx-study: resuming from runs/$victim/demsim.h5.ckpt" slurm/runs/$victim/vibrate.log || fail "the run did not resume"
 resumed=$(grep -o "resuming at t = [^,]*, step [0-9]*, [0-9]* periods done" slurm/runs/$victim/vibrate.log)
 n=$(echo "$resumed" | grep -o "[0-9]* periods done" | grep -o "^[0-9]*")

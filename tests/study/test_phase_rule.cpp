@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "gx/errors.hpp"
 #include "gx/study/phase_rule.hpp"
 
 using namespace gx::study;
@@ -60,5 +61,5 @@ TEST(PhaseRule, SmoothingIgnoresOneFrameSpikes) {
 TEST(PhaseRule, EmptyLayerIsDualAndSizesMustAgree) {
   const std::vector<double> c = {NAN, NAN, NAN}, b = {0.1, 0.5, 0.5};
   for (int p : classify_phases(c, b, stages(3))) EXPECT_EQ(p, kPhaseDual);
-  EXPECT_THROW(classify_phases({0.1}, {0.1, 0.2}, {1, 1}), std::invalid_argument);
+  EXPECT_THROW(classify_phases({0.1}, {0.1, 0.2}, {1, 1}), gx::Error);
 }

@@ -116,7 +116,9 @@ TEST(StudySpec, BadFilesAreRefusedNamingTheFile) {
 TEST(StudySpec, ShortestNumberRoundTrips) {
   EXPECT_EQ(gx::study::shortest_number(0.1), "0.1");
   EXPECT_EQ(gx::study::shortest_number(0.00023), "0.00023");
-  EXPECT_EQ(gx::study::shortest_number(63e9), "6.3e+10");
+  EXPECT_EQ(gx::study::shortest_number(63e9), "63000000000");  // integral: an integer
+  EXPECT_EQ(gx::study::shortest_number(1000.0), "1000");
+  EXPECT_EQ(gx::study::shortest_number(6.3e-7), "6.3e-07");
   for (double v : {1.0 / 3.0, 2.0 / 7.0, 1e-300, 123456789.123})
     EXPECT_EQ(std::strtod(gx::study::shortest_number(v).c_str(), nullptr), v);
 }

@@ -6,11 +6,12 @@
 namespace gx::study {
 
 void attach_frames(const std::string& demsim_h5, const std::vector<std::string>& frame_files, const std::string& out) {
-  const std::size_t n = count_h5md_frames(demsim_h5);
+  Trajectory run = read_h5md(demsim_h5);
+  const std::size_t n = run.frames.size();
+  if (n == 0) throw InputError(demsim_h5, "no frames");
   if (frame_files.size() != n)
     throw InputError(demsim_h5, "has " + std::to_string(n) + " frames but " + std::to_string(frame_files.size()) +
                                     " frame files were given");
-  Trajectory run = read_h5md(demsim_h5);
   Trajectory merged;
   merged.parameters = run.parameters;
   for (std::size_t k = 0; k < n; ++k) {

@@ -29,10 +29,11 @@ double bed_top(const Packing& f) {
 // Coarse-grained S6 (eqs 10-11, hbar: the local mean) on the three central planes of the bed:
 // x = 0 (u = y, v = z), y = 0 (u = x, v = z), z = mid-bed (u = x, v = y); spacing d/3. Written as
 // three gnuplot index blocks "u_mm v_mm S6".
-void write_s6_slices(std::ostream& o, const Packing& f, double d) {
+bool write_s6_slices(std::ostream& o, const Packing& f, double d) {
   ana::CoarseGrain cg(3.0);
   cg.set_particles(f.position, f.radius, f.fields.at("s6"));
   const double R = f.container.cylinder.radius, top = bed_top(f), h = d / 3.0;
+  if (!(h > 0) || !(R > 0) || !(top > 0)) return false;  // no particles or no cylinder: nothing to map
   const int nr = std::max(2, int(std::ceil(2 * R / h)) + 1), nz = std::max(2, int(std::ceil(top / h)) + 1);
   for (int plane = 0; plane < 3; ++plane) {
     Vec3List pts;
@@ -59,6 +60,7 @@ void write_s6_slices(std::ostream& o, const Packing& f, double d) {
     }
     o << "\n";
   }
+  return true;
 }
 
 const char* kPhaseFill[] = {"#FFFFFF", "#DCEBFA", "#FFF0C8", "#F8D2D2"};
@@ -104,18 +106,20 @@ void StudyFigures::fig2(std::size_t ai) {
       if (f && f->fields.count("s6")) {
         any = true;
         name = rec.name + "_" + std::to_string(g) + "_" + std::to_string(c) + ".dat";
+        const std::string name_before = last_name;
         last_name = name;
         auto o = w_.open(rec, name);
         o << "# " << r->label << ", frame at " << gp_num(f->observables.count("periods") ? f->observables.at("periods") : NAN)
           << " periods, phase " << ph << " (" << phase_name(ph) << ")\n";
-        write_s6_slices(o, *f, r->diameter);
+        if (!write_s6_slices(o, *f, r->diameter)) name.clear();
+        if (name.empty()) last_name = name_before;
       }
       for (int plane = 0; plane < 3; ++plane) {
         const double sub = cw / 3.0;
         body << "  set origin " << gp_num(xlo + plane * sub + 0.003) << "," << gp_num(ylo + 0.01)
              << "; set size ratio -1 " << gp_num(sub - 0.006) << "," << gp_num(ch - 0.02) << "\n";
         if (name.empty())
-          body << "  plot NaN notitle\n";
+          body << "  plot [0:1][0.1:1] 2 notitle\n";
         else
           body << "  plot " << quoted(name) << " index " << plane << " u 1:2:3 w image notitle\n";
         if (plane == 0) body << "  unset object 1; unset label 1; unset label 2\n";
@@ -180,7 +184,7 @@ void StudyFigures::fig5() {
                                                value_label(d_.amplitude_axis, rows[ri].second) + ", " + gp_num(P[c]) + " periods"))
            << " font ',9'\n";
       if (!f || !f->fields.count("w4")) {
-        body << "  plot NaN notitle\n";
+        body << empty_panel("not finished");
         continue;
       }
       any = true;
@@ -215,7 +219,8 @@ void StudyFigures::fig7(std::size_t ai) {
     const Packing* f = r ? d_.frame(*r, -1) : nullptr;
     const std::string title = value_label(d_.geometry_axis, G[g]);
     if (!f || !f->fields.count("w4") || !f->int_fields.count("class")) {
-      body << "  set title " << quoted(gp_text(title + ": not finished")) << "\n  plot NaN notitle\n  plot NaN notitle\n";
+      body << "  set title " << quoted(gp_text(title + ": not finished")) << "\n" << empty_panel("not finished")
+           << empty_panel("not finished");
       continue;
     }
     any = true;

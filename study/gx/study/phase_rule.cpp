@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
+#include "gx/errors.hpp"
 
 namespace gx::study {
 
@@ -32,7 +32,7 @@ std::vector<double> running_mean(const std::vector<double>& v, int width) {
 std::vector<int> classify_phases(const std::vector<double>& f6_cw, const std::vector<double>& f6_bw,
                                  const std::vector<int>& stage, const PhaseRule& rule, std::vector<int>* leader) {
   const std::size_t n = stage.size();
-  if (f6_cw.size() != n || f6_bw.size() != n) throw std::invalid_argument("classify_phases: sizes differ");
+  if (f6_cw.size() != n || f6_bw.size() != n) throw Error("classify_phases: the F6 series and the stages differ in length");
   std::vector<std::size_t> vib;  // indices of vibrating frames (stage 1)
   for (std::size_t k = 0; k < n; ++k)
     if (stage[k] == 1) vib.push_back(k);

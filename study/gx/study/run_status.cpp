@@ -55,6 +55,19 @@ LogScan scan_log(const fs::path& p) {
   return s;
 }
 
+// The first error line of a run's analysis logs (frames/K.log, attach.log), "" when none.
+std::string analysis_error(const fs::path& d) {
+  std::vector<fs::path> logs = {d / "attach.log"};
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(d / "frames", ec))
+    if (e.path().extension() == ".log") logs.push_back(e.path());
+  for (const auto& p : logs) {
+    const LogScan s = scan_log(p);
+    if (s.error) return p.filename().string() + ": " + s.last_error;
+  }
+  return "";
+}
+
 JobStatus job_status(const fs::path& d, const std::string& kind, const std::string& hash, const std::string& label,
                      long long periods, double stale) {
   JobStatus j;
@@ -71,6 +84,8 @@ JobStatus job_status(const fs::path& d, const std::string& kind, const std::stri
     j.state = "done";
   } else if (fs::exists(raw)) {
     j.state = is_run ? "analysing" : "done";
+    if (is_run)
+      if (const std::string err = analysis_error(d); !err.empty()) j.state = "failed", j.detail = err;
   } else if (!log.exists) {
     j.state = "to-do";
   } else if (log.error || log.interrupted || log.age_s > stale) {
@@ -86,24 +101,54 @@ JobStatus job_status(const fs::path& d, const std::string& kind, const std::stri
 
 }  // namespace
 
-void StudyStatus::compute(const std::string& dir) {
-  const fs::path root(dir);
-  std::ifstream in(root / "study.json");
+nlohmann::json read_plan(const std::string& dir) {
+  const fs::path path = fs::path(dir) / "study.json";
+  std::ifstream in(path);
   if (!in) throw InputError(dir, "no study.json: not a study folder (gx-study run STUDY.toml -o " + dir + ")");
   nlohmann::json plan;
   try {
     plan = nlohmann::json::parse(in);
+    auto hex12 = [](const std::string& h) {
+      return h.size() == 12 && h.find_first_not_of("0123456789abcdef") == std::string::npos;
+    };
+    for (const char* k : {"runs", "beds"})
+      for (const auto& [h, e] : plan.at(k).items())
+        if (!hex12(h) || !e.is_object()) throw InputError(path.string(), std::string(k) + ": bad entry " + h);
+    for (const auto& h : plan.at("run_order"))
+      if (!plan.at("runs").contains(h.get<std::string>()))
+        throw InputError(path.string(), "run_order names a run that is not in runs: " + h.get<std::string>());
+    for (const auto& [h, e] : plan.at("runs").items()) {
+      if (!plan.at("beds").contains(e.at("bed").get<std::string>()))
+        throw InputError(path.string(), "run " + h + " names a bed that is not in beds");
+      e.at("label").get<std::string>();
+      e.at("periods").get<long long>();
+      for (const auto& [k, v] : e.at("axes").items()) v.get<std::string>();
+    }
+    for (const auto& a : plan.at("axes"))
+      if (a.at("values").get<std::vector<std::string>>().empty()) throw InputError(path.string(), "an axis without values");
+    plan.at("report").at("geometry_axis").get<std::string>();
   } catch (const nlohmann::json::exception& e) {
-    throw InputError((root / "study.json").string(), std::string("not valid JSON: ") + e.what());
+    throw InputError(path.string(), std::string("not a gx-study plan: ") + e.what());
   }
+  return plan;
+}
+
+void StudyStatus::compute(const std::string& dir) {
+  const fs::path root(dir);
+  const nlohmann::json plan = read_plan(dir);
+  const std::string where = (root / "study.json").string();
   study_ = plan.value("study", std::string("study"));
   jobs_.clear();
-  for (const auto& [hash, b] : plan.at("beds").items())
-    jobs_.push_back(job_status(root / "beds" / hash, "bed", hash, "settled bed", 0, stale_));
-  for (const auto& hash : plan.at("run_order")) {
-    const auto& r = plan.at("runs").at(hash.get<std::string>());
-    jobs_.push_back(job_status(root / "runs" / hash.get<std::string>(), "run", hash, r.at("label"),
-                               r.at("periods").get<long long>(), stale_));
+  try {
+    for (const auto& [hash, b] : plan.at("beds").items())
+      jobs_.push_back(job_status(root / "beds" / hash, "bed", hash, "settled bed", 0, stale_));
+    for (const auto& hash : plan.at("run_order")) {
+      const auto& r = plan.at("runs").at(hash.get<std::string>());
+      jobs_.push_back(job_status(root / "runs" / hash.get<std::string>(), "run", hash, r.at("label"),
+                                 r.at("periods").get<long long>(), stale_));
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(where, std::string("not a gx-study plan: ") + e.what());
   }
 }
 

@@ -1,7 +1,8 @@
 // gx-study status: where each bed and run of a study folder stands, from the files the workflow
 // leaves (study_plan.hpp "Layout"):
 //   done      runs/H/sim.h5 exists (vibrated, every frame analysed and attached)
-//   analysing runs/H/demsim.h5 exists, sim.h5 not yet
+//   analysing runs/H/demsim.h5 exists, sim.h5 not yet (failed when a frame's analyze or the attach
+//             step logged an error)
 //   running   the demsim log was written in the last `stale_seconds` (default 600 s) and holds no
 //             error and no interruption
 //   failed    the log ends in an error, an interruption (then the next `gx-study run` resumes it
@@ -22,6 +23,10 @@ struct JobStatus {
   bool checkpoint = false;  // a checkpoint to resume from exists
   std::string detail;       // the log's last error line, when failed
 };
+
+// DIR/study.json, parsed and checked: InputError naming it when it is missing, not JSON, or not a
+// plan (runs, beds and run_order with 12-hex-digit hashes, run_order within runs).
+nlohmann::json read_plan(const std::string& dir);
 
 class StudyStatus {
  public:

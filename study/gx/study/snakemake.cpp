@@ -29,7 +29,7 @@ std::vector<std::string> snakemake_command(const std::string& study_dir, const s
   std::vector<std::string> a = {o.snakemake,
                                 "--snakefile", workflow + "/Snakefile",
                                 "--directory", dir,
-                                "--configfile", dir + "/study.json",
+                                "--configfile", dir + "/" + o.configfile,
                                 "--rerun-triggers", "mtime", "input",
                                 "--rerun-incomplete",
                                 "--jobs", std::to_string(o.jobs)};
@@ -37,12 +37,17 @@ std::vector<std::string> snakemake_command(const std::string& study_dir, const s
   if (o.dry_run) a.push_back("--dry-run");
   if (o.quiet) a.insert(a.end(), {"--quiet", "rules"});
   if (o.slurm) {
+    // These go into a shell command that Snakemake also str.format()s: plain tokens only.
+    for (const auto* v : {&o.partition, &o.account, &o.time})
+      if (v->find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_:.,-") != std::string::npos)
+        throw UsageError("--partition, --account and --time take letters, digits and _ : . , - only, not '" + *v + "'");
     std::string sbatch = "sbatch --parsable --job-name=gx-study --cpus-per-task={threads} --mem={resources.mem_mb}";
     sbatch += o.time.empty() ? " --time={resources.runtime}" : " --time=" + o.time;
     if (!o.partition.empty()) sbatch += " --partition=" + o.partition;
     if (!o.account.empty()) sbatch += " --account=" + o.account;
     sbatch += " --output=slurm/%j.log";
-    a.insert(a.end(), {"--cores", std::to_string(o.job_cores), "--cluster", sbatch, "--cluster-status", workflow + "/slurm_status.sh", "--cluster-cancel",
+    a.insert(a.end(), {"--cores", std::to_string(o.job_cores), "--cluster", sbatch, "--cluster-status",
+                       "'" + workflow + "/slurm_status.sh'", "--cluster-cancel",
                        "scancel", "--latency-wait", "60", "--max-status-checks-per-second", "2"});
   } else {
     a.insert(a.end(), {"--cores", std::to_string(o.jobs)});
@@ -51,15 +56,24 @@ std::vector<std::string> snakemake_command(const std::string& study_dir, const s
   return a;
 }
 
+namespace {
+volatile sig_atomic_t g_child = 0;
+// A terminal's Ctrl-C reaches Snakemake through the process group; a `kill PID` of gx-study (or a
+// batch system signalling it) is passed on, so that Snakemake stops its jobs either way.
+extern "C" void forward_signal(int sig) {
+  if (g_child > 0) kill(g_child, sig);
+}
+}  // namespace
+
 int run_command(const std::vector<std::string>& argv) {
   std::vector<char*> args;
   for (const auto& s : argv) args.push_back(const_cast<char*>(s.c_str()));
   args.push_back(nullptr);
-  // While Snakemake runs, a Ctrl-C is its to handle (it reaches it through the process group).
-  struct sigaction ignore {}, old_int {}, old_term {};
-  ignore.sa_handler = SIG_IGN;
-  sigaction(SIGINT, &ignore, &old_int);
-  sigaction(SIGTERM, &ignore, &old_term);
+  struct sigaction fwd {}, old_int {}, old_term {};
+  fwd.sa_handler = forward_signal;
+  sigemptyset(&fwd.sa_mask);
+  sigaction(SIGINT, &fwd, &old_int);
+  sigaction(SIGTERM, &fwd, &old_term);
   const pid_t pid = fork();
   if (pid == 0) {
     sigaction(SIGINT, &old_int, nullptr);
@@ -70,9 +84,12 @@ int run_command(const std::vector<std::string>& argv) {
     _exit(127);
   }
   int status = 0;
-  if (pid > 0)
+  if (pid > 0) {
+    g_child = pid;
     while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
+    g_child = 0;
+  }
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
   if (pid < 0) return 127;

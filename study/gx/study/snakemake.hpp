@@ -29,6 +29,7 @@ struct EngineOptions {
   bool keep_going = true;  // one failed run does not stop the others
   bool quiet = false;
   std::string snakemake = "snakemake";  // executable
+  std::string configfile = "study.json";  // the plan, in the study folder
   std::vector<std::string> extra;       // passed through to Snakemake
 };
 

@@ -10,6 +10,7 @@
 #include "gx/ana/order_analysis.hpp"
 #include "gx/errors.hpp"
 #include "gx/h5md.hpp"
+#include "gx/study/run_status.hpp"
 
 namespace gx::study {
 
@@ -116,16 +117,17 @@ std::vector<double> default_periods(long long max_periods) {
 
 }  // namespace
 
-void StudyData::load(const std::string& dir, double) {
+void StudyData::load(const std::string& dir) {
   const fs::path root(dir);
-  std::ifstream in(root / "study.json");
-  if (!in) throw InputError(dir, "no study.json: not a study folder");
-  nlohmann::json plan;
+  const nlohmann::json plan = read_plan(dir);
   try {
-    plan = nlohmann::json::parse(in);
+    load_plan(root, plan);
   } catch (const nlohmann::json::exception& e) {
-    throw InputError((root / "study.json").string(), std::string("not valid JSON: ") + e.what());
+    throw InputError((root / "study.json").string(), std::string("not a gx-study plan: ") + e.what());
   }
+}
+
+void StudyData::load_plan(const std::filesystem::path& root, const nlohmann::json& plan) {
   name = plan.value("study", std::string("study"));
   for (const auto& a : plan.at("axes")) {
     axis_order_.push_back(a.at("key"));
@@ -140,8 +142,11 @@ void StudyData::load(const std::string& dir, double) {
   long long max_p = 0;
   for (const auto& [h, e] : plan.at("runs").items()) max_p = std::max(max_p, e.at("periods").get<long long>());
   if (periods.empty()) periods = default_periods(max_p);
+  for (const std::string* a : {&geometry_axis, &amplitude_axis, &friction_axis})
+    if (!a->empty() && !axis_values_.count(*a))
+      throw InputError((root / "study.json").string(), "report axis " + *a + " is not an axis");
   if (fig5.empty() && !geometry_axis.empty()) {
-    const auto& g = axis_values_[geometry_axis];
+    const auto& g = axis_values_.at(geometry_axis);
     fig5 = {g.front()};
     if (g.size() > 1) fig5.push_back(g.back());
   }
@@ -162,7 +167,8 @@ const RunData* StudyData::pick(const std::map<std::string, std::string>& fixed) 
       const auto f = fixed.find(key);
       const std::string want = f != fixed.end() ? f->second : axis_values_.at(key).front();
       if (want.empty() && f != fixed.end()) continue;
-      ok = ok && r.axes.at(key) == want;
+      const auto have = r.axes.find(key);
+      ok = ok && have != r.axes.end() && have->second == want;
     }
     if (ok) return r.done ? &r : nullptr;
   }

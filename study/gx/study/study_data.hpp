@@ -7,7 +7,9 @@
 // with those values and the first value of every other axis (in the paper's matrix: mu = 0, the
 // first seed); Fig. 8 varies the friction axis instead.
 #pragma once
+#include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -41,7 +43,7 @@ struct RunData {
 class StudyData {
  public:
   // Reads DIR/study.json and every finished run. InputError without a study.json.
-  void load(const std::string& dir, double report_periods_hint = -1);
+  void load(const std::string& dir);
   const std::vector<RunData>& runs() const { return runs_; }
   const std::vector<std::string>& values(const std::string& axis) const;  // axis values, in order
   std::string geometry_axis, amplitude_axis, friction_axis;
@@ -55,6 +57,7 @@ class StudyData {
   const Packing* frame(const RunData& r, double periods) const;
 
  private:
+  void load_plan(const std::filesystem::path& root, const nlohmann::json& plan);
   std::vector<RunData> runs_;
   std::map<std::string, std::vector<std::string>> axis_values_;
   std::vector<std::string> axis_order_;

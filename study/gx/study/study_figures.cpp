@@ -25,6 +25,15 @@ std::string quoted(const std::string& s) { return "'" + s + "'"; }
 const char* kVibX = "($3<=1?$1:NaN)";
 }  // namespace
 
+// An empty panel saying why: `plot NaN` or an empty file is a gnuplot error that would stop the
+// whole figure, a function outside fixed ranges draws an empty frame.
+std::string empty_panel(const std::string& why) {
+  return "  set label 99 '" + why + "' at graph 0.5,0.5 center\n  plot [0:1][0.1:1] 2 notitle\n  unset label 99\n";
+}
+
+namespace {
+}  // namespace
+
 std::string value_label(const std::string& axis, const std::string& value) {
   if (axis.empty()) return "";
   char buf[96];
@@ -149,7 +158,7 @@ void StudyFigures::fig1() {
            << line_colour(a) << "' t " << quoted("\xCE\xB3, " + gp_text(lab));
       first_line = false;
     }
-    if (first_line) body << "NaN notitle";
+    if (first_line) body << "[0:1][0.1:1] 2 notitle";
     body << "\n  unset y2tics; unset y2label; set ytics mirror\n";
   }
   body << "  unset multiplot\n";
@@ -185,7 +194,7 @@ void StudyFigures::fig3() {
            << dt << " lc rgb '#009E73' t " << quoted(gp_text("core" + sfx));
       first = false;
     }
-    if (first) body << "NaN notitle";
+    if (first) body << "[0:1][0.1:1] 2 notitle";
     body << "\n";
   }
   body << "  unset multiplot\n";
@@ -209,7 +218,7 @@ void StudyFigures::fig4_s6() {
       body << "  set title " << quoted(gp_text(value_label(d_.geometry_axis, G[g]) + ", " + value_label(d_.amplitude_axis, A[a])))
            << "\n";
       if (!r) {
-        body << "  plot NaN notitle\n";
+        body << empty_panel("not finished");
         continue;
       }
       any = true;
@@ -241,7 +250,7 @@ void StudyFigures::fig4_s6() {
         body << (i ? ", " : "") << quoted(name) << " u 1:" << i + 2 << " w l lw 2 lc palette frac "
              << gp_num(got.size() > 1 ? double(i) / double(got.size() - 1) : 0.0) << " t "
              << quoted(gp_text(gp_num(got[i]) + " periods"));
-      if (got.empty()) body << "NaN notitle";
+      if (got.empty()) body << "[0:1][0.1:1] 2 notitle";
       body << "\n";
     }
   body << "  unset multiplot\n";
@@ -267,7 +276,7 @@ void StudyFigures::fig4_gt() {
       body << "  set title " << quoted(gp_text(value_label(d_.geometry_axis, g) + ", " + value_label(d_.amplitude_axis, a)))
            << "\n";
       if (!r) {
-        body << "  plot NaN notitle\n";
+        body << empty_panel("not finished");
         continue;
       }
       any = true;
@@ -291,7 +300,7 @@ void StudyFigures::fig6() {
                    "cylindrical-wall layer", {}, "", "", ""};
   const auto G = geometries(), A = amplitudes();
   std::ostringstream body;
-  body << "  set multiplot layout 1," << A.size() + 1 << "\n  set grid; set key top left font ',9'\n";
+  body << "  set multiplot layout 1," << A.size() + 1 << "\n  set grid; set key top left font ',9'; set yrange [0:*]\n";
   bool any = false;
   for (const auto& a : A) {
     body << "  set title " << quoted(gp_text("CW layer, " + value_label(d_.amplitude_axis, a) + " (solid: distorted HCP, dashed: rupture)"))
@@ -307,7 +316,7 @@ void StudyFigures::fig6() {
            << ":15 w l lw 2 dt 2 lc rgb '" << line_colour(g) << "' notitle";
       first = false;
     }
-    if (first) body << "NaN notitle";
+    if (first) body << "[0:1][0.1:1] 2 notitle";
     body << "\n";
   }
   // Where: the unrolled cylindrical wall (arc length R theta, z) of the first geometry at the
@@ -316,6 +325,7 @@ void StudyFigures::fig6() {
   const int kv = r ? r->series.last_vibrating() : -1;
   const Packing* f = r && kv >= 0 && r->frames.count(kv) ? &r->frames.at(kv) : nullptr;
   const std::string name = rec.name + "_wall.dat";
+  std::size_t n_wall = 0;
   {
     auto out = w_.open(rec, name);
     out << "# arc_mm z_mm kind (CW-layer particles of " << (r ? r->label : "-")
@@ -329,12 +339,16 @@ void StudyFigures::fig6() {
         const int kind = cls[i] == ana::kClassDistortedHCP ? 1 : cls[i] == ana::kClassRupture ? 2 : 0;
         out << gp_num(r->container_radius * std::atan2(p.y(), p.x()) * 1e3) << ' ' << gp_num(p.z() * 1e3) << ' '
             << kind << "\n";
+        ++n_wall;
       }
     }
   }
   body << "  set title " << quoted(gp_text("where: the unrolled wall, " + (r ? r->label : std::string("no run"))))
-       << "\n  set xlabel 'R {/Symbol q} (mm)'; set ylabel 'z (mm)'; set size ratio -1\n"
-       << "  plot " << quoted(name) << " u 1:($3==0?$2:NaN) w p pt 7 ps 0.5 lc rgb '#BBBBBB' t 'other CW', '' u 1:($3==1?$2:NaN) "
+       << "\n  set xlabel 'R {/Symbol q} (mm)'; set ylabel 'z (mm)'; set size ratio -1\n";
+  if (n_wall == 0)
+    body << empty_panel("no CW particles") << "  set size noratio\n  unset multiplot\n";
+  else
+    body << "  plot " << quoted(name) << " u 1:($3==0?$2:NaN) w p pt 7 ps 0.5 lc rgb '#BBBBBB' t 'other CW', '' u 1:($3==1?$2:NaN) "
        << "w p pt 7 ps 0.8 lc rgb '#0072B2' t 'distorted HCP', '' u 1:($3==2?$2:NaN) w p pt 7 ps 0.8 lc rgb '#E69F00' t 'rupture'\n"
        << "  set size noratio\n  unset multiplot\n";
   if (!any) return missing(rec, "no finished run");
@@ -372,7 +386,7 @@ void StudyFigures::fig8(const ExperimentLine& exp) {
       }
     if (exp.present)
       body << (first ? "" : ", ") << "F6_exp w l lw 2 dt 3 lc rgb '#000000' t " << quoted(gp_text(exp.label)), first = false;
-    if (first) body << "NaN notitle";
+    if (first) body << "[0:1][0.1:1] 2 notitle";
     body << "\n";
   }
   body << "  unset multiplot\n";

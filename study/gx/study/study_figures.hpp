@@ -71,6 +71,9 @@ class StudyFigures {
   std::vector<PhaseCell> phases_;
 };
 
+// The gnuplot commands of an empty panel with a centred note (study_figures.cpp).
+std::string empty_panel(const std::string& why);
+
 // Axis values as the figures label them: "D30", "D = 12 mm", "A = 0.1d", "A = 0.23 mm", "mu = 0.5".
 std::string value_label(const std::string& axis, const std::string& value);
 

@@ -19,6 +19,8 @@ Resources estimate_resources(const KeyValues& config) {
   c.set_all(config);
   const sim::RunSettings s = sim::derive_settings(c);
   Resources r;
+  r.periods = s.periods;
+  r.count = s.count;
   r.threads = s.system.threads;
   const double dt = s.system.dt;
   const double settle_s = std::min(s.settle_max_time, 1.5), relax_s = std::min(s.relax_max_time, 0.5);
@@ -32,8 +34,11 @@ Resources estimate_resources(const KeyValues& config) {
 
 namespace {
 
+// analyze_runtime_min: one frame's analysis (Snakemake sums it over a run's frames in one Slurm
+// job): 1 min + 1 min per 1e5 spheres, generous (5000 spheres with Voronoi cells: 0.2 s here).
 nlohmann::json resources_json(const Resources& r) {
-  return {{"threads", r.threads}, {"runtime_min", r.runtime_min}, {"mem_mb", r.mem_mb}};
+  return {{"threads", r.threads}, {"runtime_min", r.runtime_min}, {"mem_mb", r.mem_mb},
+          {"analyze_runtime_min", 1 + static_cast<int>(r.count / 100000)}};
 }
 
 // Writes path only when its content differs (keeps the modification time of an unchanged file).
@@ -76,14 +81,14 @@ nlohmann::json plan_json(const StudySpec& s, const std::string& bin_dir) {
     e["label"] = r.label();
     e["axes"] = nlohmann::json::object();
     for (const auto& [k, v] : r.axes) e["axes"][k] = v;
-    e["periods"] = std::stoll(r.config.at("vibration.periods"));
+    e["periods"] = estimate_resources(r.config).periods;
     j["runs"][r.hash] = e;
     j["run_order"].push_back(r.hash);
   }
   return j;
 }
 
-void write_plan(const StudySpec& s, const std::string& dir, const std::string& bin_dir) {
+void write_plan(const StudySpec& s, const std::string& dir, const std::string& bin_dir, const std::string& plan_file) {
   const fs::path root(dir);
   make_dir(root);
   for (const auto& b : s.beds) {
@@ -100,11 +105,13 @@ void write_plan(const StudySpec& s, const std::string& dir, const std::string& b
     for (const auto& [k, v] : r.axes) rj["axes"][k] = v;
     write_if_changed(d / "run.json", rj.dump(2) + "\n");
   }
-  std::ifstream in(s.path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  write_if_changed(root / "study.toml", text.str());
-  write_if_changed(root / "study.json", plan_json(s, bin_dir).dump(2) + "\n");
+  if (plan_file == "study.json") {
+    std::ifstream in(s.path, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    write_if_changed(root / "study.toml", text.str());
+  }
+  write_if_changed(root / plan_file, plan_json(s, bin_dir).dump(2) + "\n");
 }
 
 }  // namespace gx::study

@@ -20,6 +20,7 @@ struct Resources {
   int threads = 1;
   int runtime_min = 10;  // wall-time request: twice the estimate at a conservative rate, >= 10
   int mem_mb = 512;
+  long long periods = 0, count = 0;  // of the run (not resources; the plan records them)
 };
 // The estimate: N x (steps to settle + P x steps per period + steps to relax) particle-steps at
 // 1.5e7 per thread and second (mu = 0) or 0.8e7 (mu > 0), below the rates measured for the
@@ -27,7 +28,9 @@ struct Resources {
 Resources estimate_resources(const KeyValues& config);
 
 nlohmann::json plan_json(const StudySpec& spec, const std::string& bin_dir);
-// Writes the plan into dir (created when missing). Throws gx::Error when a file cannot be written.
-void write_plan(const StudySpec& spec, const std::string& dir, const std::string& bin_dir);
+// Writes the plan into dir (created when missing) as plan_file (a dry run writes its own, so that
+// status and report keep the plan that ran). Throws gx::Error when a file cannot be written.
+void write_plan(const StudySpec& spec, const std::string& dir, const std::string& bin_dir,
+                const std::string& plan_file = "study.json");
 
 }  // namespace gx::study

@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <set>
@@ -11,11 +12,16 @@
 #include "gx/errors.hpp"
 #include "gx/sha256.hpp"
 #include "gx/sim/config.hpp"
+#include "gx/sim/protocol.hpp"
 
 namespace gx::study {
 
 std::string shortest_number(double v) {
   char buf[40];
+  if (v == std::floor(v) && std::abs(v) < 1e15) {  // integral: as an integer (1000, not 1e+03)
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
   for (int prec = 1; prec <= 17; ++prec) {
     std::snprintf(buf, sizeof buf, "%.*g", prec, v);
     if (std::strtod(buf, nullptr) == v) break;
@@ -97,10 +103,15 @@ ReportSpec read_report(const toml::table* t, const std::vector<Axis>& axes, cons
         r.geometry_axis = a.key;
         break;
       }
-  if (r.geometry_axis.empty() && !axes.empty()) r.geometry_axis = axes.front().key;
   r.amplitude_axis = present("vibration.amplitude_d");
   if (r.amplitude_axis.empty()) r.amplitude_axis = present("vibration.amplitude");
   r.friction_axis = present("material.friction");
+  if (r.geometry_axis.empty())
+    for (const auto& a : axes)
+      if (a.key != r.amplitude_axis && a.key != r.friction_axis && a.key != "seed") {
+        r.geometry_axis = a.key;
+        break;
+      }
   if (!t) return r;
   check_known(*t, "report", {"geometry_axis", "amplitude_axis", "friction_axis", "periods", "fig5"}, path);
   for (auto* field : {&r.geometry_axis, &r.amplitude_axis, &r.friction_axis}) {
@@ -110,6 +121,13 @@ ReportSpec read_report(const toml::table* t, const std::vector<Axis>& axes, cons
     if (!field->empty() && !find_axis(axes, *field))
       throw InputError(path, std::string("[report] ") + key + " = \"" + *field + "\" is not an axis");
   }
+  if (t->contains("periods") && !(*t)["periods"].is_array())
+    throw InputError(path, "[report] periods: must be an array of numbers");
+  if (t->contains("fig5") && !(*t)["fig5"].is_array()) throw InputError(path, "[report] fig5: must be an array");
+  if (!r.geometry_axis.empty() && (r.geometry_axis == r.amplitude_axis || r.geometry_axis == r.friction_axis))
+    throw InputError(path, "[report] the geometry, amplitude and friction axes must differ");
+  if (!r.amplitude_axis.empty() && r.amplitude_axis == r.friction_axis)
+    throw InputError(path, "[report] the amplitude and friction axes must differ");
   if (const auto* arr = (*t)["periods"].as_array())
     for (const auto& v : *arr) {
       double x;
@@ -118,7 +136,12 @@ ReportSpec read_report(const toml::table* t, const std::vector<Axis>& axes, cons
       r.periods.push_back(x);
     }
   if (const auto* arr = (*t)["fig5"].as_array())
-    for (const auto& v : *arr) r.fig5_values.push_back(node_text(v, path, "[report] fig5"));
+    for (const auto& v : *arr) {
+      r.fig5_values.push_back(node_text(v, path, "[report] fig5"));
+      const Axis* g = find_axis(axes, r.geometry_axis);
+      if (!g || std::find(g->values.begin(), g->values.end(), r.fig5_values.back()) == g->values.end())
+        throw InputError(path, "[report] fig5: " + r.fig5_values.back() + " is not a value of the geometry axis");
+    }
   return r;
 }
 
@@ -146,6 +169,18 @@ KeyValues bed_config(const StudySpec& s, const KeyValues& run) {
   return bed;
 }
 
+// Every run and bed must be a protocol demsim accepts: refused here, naming the run, not by a job.
+void validate(const StudySpec& s, const RunSpec& r, const sim::Config& cfg, const KeyValues& bed) {
+  try {
+    sim::derive_settings(cfg);
+    sim::Config b;
+    b.set_all(bed);
+    sim::derive_settings(b);
+  } catch (const UsageError& e) {
+    throw InputError(s.path, "run " + r.label() + ": " + e.what());
+  }
+}
+
 void expand(StudySpec& s) {
   std::vector<std::size_t> idx(s.axes.size(), 0);
   std::set<std::string> beds;
@@ -154,8 +189,10 @@ void expand(StudySpec& s) {
     for (std::size_t a = 0; a < s.axes.size(); ++a) values.emplace_back(s.axes[a].key, s.axes[a].values[idx[a]]);
     RunSpec r;
     r.axes = values;
-    r.config = run_config(s, values).values();
+    const sim::Config cfg = run_config(s, values);
+    r.config = cfg.values();
     const KeyValues bed = bed_config(s, r.config);
+    validate(s, r, cfg, bed);
     r.bed_hash = config_hash(bed);
     r.hash = config_hash(r.config, "bed=" + r.bed_hash);
     if (beds.insert(r.bed_hash).second) s.beds.push_back({r.bed_hash, bed});
@@ -201,8 +238,12 @@ std::string protocol_toml(const KeyValues& config, const std::string& comment) {
   o << "# " << comment << "\n";
   for (const auto& [k, v] : config) {
     double x;
-    const bool bare = parse_number(v, x) || v == "true" || v == "false";
-    o << k << " = " << (bare ? v : "\"" + v + "\"") << "\n";
+    if (parse_number(v, x))
+      o << k << " = " << shortest_number(x) << "\n";  // TOML has no "3." or ".5"
+    else if (v == "true" || v == "false")
+      o << k << " = " << v << "\n";
+    else
+      o << k << " = \"" << v << "\"\n";
   }
   return o.str();
 }

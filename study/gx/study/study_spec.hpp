@@ -38,13 +38,14 @@ struct RunSpec {
   std::string bed_hash;
   std::vector<std::pair<std::string, std::string>> axes;  // this run's value of each axis, in axis order
   KeyValues config;      // the effective demsim configuration of the vibration run
-  std::string label() const;  // "preset=D30 amplitude_d=0.1 friction=0 seed=1"
+  std::string label() const;  // "friction=0 preset=D30 seed=1 amplitude_d=0.1" (axes in key order)
   std::string axis_value(const std::string& key) const;  // "" when key is not an axis
 };
 
 // Which axes the report lays out (docs/study.md "Report"); "" when the study has no such axis.
 struct ReportSpec {
-  std::string geometry_axis;   // rows of Figs. 1-7 (default: preset, else the first axis)
+  std::string geometry_axis;   // rows of Figs. 1-7 (default: preset, a container key, particles.count,
+                               // else the first axis that is not amplitude, friction or seed)
   std::string amplitude_axis;  // the two amplitudes (default: vibration.amplitude_d or .amplitude)
   std::string friction_axis;   // Fig. 8's lines (default: material.friction)
   std::vector<double> periods;            // columns of Figs. 2 and 5 (default: 6 evenly spaced)

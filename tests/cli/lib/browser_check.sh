@@ -23,7 +23,12 @@ HTML
   port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
   (cd "$dir" && exec /usr/bin/python3 -m http.server "$port" --bind 127.0.0.1 > /dev/null 2>&1) &
   local server=$!
-  for _ in $(seq 50); do /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port))" 2>/dev/null && break; sleep 0.1; done
+  local up=0
+  for _ in $(seq 100); do
+    /usr/bin/python3 -c "import socket; socket.create_connection(('127.0.0.1', $port))" 2>/dev/null && { up=1; break; }
+    sleep 0.1
+  done
+  [ $up = 1 ] || { kill "$server" 2>/dev/null; echo "images none (the HTTP server did not start)"; return 1; }
   chromium --headless --no-sandbox --disable-gpu --user-data-dir="$dir/.chromium" --enable-logging=stderr --v=0 \
       --virtual-time-budget=15000 --dump-dom "http://127.0.0.1:$port/gx_check.html" > "$dir/.dom.txt" 2> "$dir/.chromium.log"
   kill "$server" 2>/dev/null; wait "$server" 2>/dev/null
