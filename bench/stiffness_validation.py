@@ -15,6 +15,8 @@ table. Frames: vibrating frames (stage 0, 1) at equal periods in every run.
 """
 import json
 import os
+import shutil
+import subprocess
 import sys
 
 import h5py
@@ -93,6 +95,35 @@ def main():
     table = "\n".join(lines) + "\n"
     open(os.path.join(out_dir, "stiffness_table.md"), "w").write(table)
     print(table, end="")
+    write_figure(out_dir, sorted(groups, key=lambda k: (k[0], -k[1])), metrics)
+
+
+def write_figure(out_dir, keys, metrics):
+    """stiffness_validation.gp (+ .png when gnuplot is there): F6(t) and gamma(t), one panel per
+    friction, one colour per stiffness, the band between the replicas' min and max."""
+    colours = {1.0: "#000000", 0.01: "#0072B2", 0.001: "#D55E00"}
+    frictions = sorted({k[0] for k in keys})
+    col = {m: 2 + 3 * i for i, m in enumerate(metrics)}
+    gp = ["set terminal pngcairo size 1200,800 enhanced font 'Sans,10'", "set output 'stiffness_validation.png'",
+          f"set multiplot layout 2,{len(frictions)}", "set grid", "set key bottom right font ',9'",
+          "set style fill transparent solid 0.2 noborder", "set xlabel 'vibration periods'"]
+    for metric, ylabel in (("F6", "F_6"), ("gamma", "packing fraction")):
+        for mu in frictions:
+            gp.append(f"set title 'D30, A = 0.2d, mu = {mu:g}: {ylabel} (band: replicas min-max)'")
+            gp.append(f"set ylabel '{ylabel}'")
+            parts = []
+            for i, (m, scale) in enumerate(keys):
+                if m != mu:
+                    continue
+                c = colours.get(scale, "#009E73")
+                j = col[metric]
+                parts.append(f"'stiffness_series.dat' index {i} u 1:{j + 1}:{j + 2} w filledcurves lc rgb '{c}' notitle")
+                parts.append(f"'' index {i} u 1:{j} w l lw 2 lc rgb '{c}' t 'E = {63 * scale:g} GPa'")
+            gp.append("plot " + ", ".join(parts))
+    gp.append("unset multiplot")
+    open(os.path.join(out_dir, "stiffness_validation.gp"), "w").write("\n".join(gp) + "\n")
+    if shutil.which("gnuplot"):
+        subprocess.run(["gnuplot", "stiffness_validation.gp"], cwd=out_dir, check=True)
 
 
 if __name__ == "__main__":

@@ -48,16 +48,12 @@ foreach(script ${GX_CLI_TESTS})
   # tools/test.sh fails when any test was skipped.
   set_tests_properties(cli.${name} PROPERTIES LABELS cli SKIP_RETURN_CODE 77)
 endforeach()
-# The Slurm test's jobs run on the local Slurm's CPUs, outside ctest's -j accounting: alone, so that
-# the timing-sensitive tests (a demsim with 2 spinning threads) do not share those cores with it.
-if(TEST cli.study_slurm)
-  set_tests_properties(cli.study_slurm PROPERTIES RUN_SERIAL TRUE)
-endif()
-# Tests that keep both cores busy (a study on 2 cores; demsim --threads 2 in the docs' commands)
-# say so, so that ctest -j2 runs them alone: a 2-thread demsim on a core shared with another
-# process ran 27x slower (1.5e6 instead of 4e7 particle-steps/s, measured 2026-12-22).
-foreach(t cli.study_mini cli.study_report_browser cli.docs_commands)
+# Tests that keep both cores busy (a study on 2 cores, the local Slurm's jobs, demsim --threads 2 in
+# the docs' commands) never run at the same time as one another: a 2-thread demsim on cores shared
+# with another busy process ran 27x slower (1.5e6 instead of 4e7 particle-steps/s, measured
+# 2026-12-22). They may run beside the single-threaded tests, so that the suite stays short.
+foreach(t cli.study_mini cli.study_report_browser cli.study_slurm cli.docs_commands)
   if(TEST ${t})
-    set_tests_properties(${t} PROPERTIES PROCESSORS 2)
+    set_tests_properties(${t} PROPERTIES RESOURCE_LOCK two_cores COST 500)  # long: start early
   endif()
 endforeach()

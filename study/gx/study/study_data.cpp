@@ -149,6 +149,8 @@ void StudyData::load_plan(const std::filesystem::path& root, const nlohmann::jso
     const auto& g = axis_values_.at(geometry_axis);
     fig5 = {g.front()};
     if (g.size() > 1) fig5.push_back(g.back());
+  } else if (fig5.empty()) {
+    fig5 = {""};  // no geometry axis: one row
   }
   for (const auto& h : plan.at("run_order"))
     runs_.push_back(load_run(root, h.get<std::string>(), plan.at("runs").at(h.get<std::string>()), periods));
