@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "gx/errors.hpp"
+#include "gx/sim/toml_file.hpp"
 
 namespace gx::sim {
 
@@ -188,15 +189,18 @@ void flatten(const toml::table& t, const std::string& prefix, std::vector<std::p
 }
 }  // namespace
 
-void Config::load_toml(const std::string& path, const std::string& section) {
-  toml::table tbl;
+toml::table read_toml_file(const std::string& path) {
   try {
-    tbl = toml::parse_file(path);
+    return toml::parse_file(path);
   } catch (const toml::parse_error& e) {
     std::ostringstream s;
     s << e.description() << " (line " << e.source().begin.line << ")";
     throw InputError(path, s.str());
   }
+}
+
+void Config::load_toml(const std::string& path, const std::string& section) {
+  const toml::table tbl = read_toml_file(path);
   std::vector<std::pair<std::string, std::string>> kv;
   if (section.empty()) {
     flatten(tbl, "", kv, path);

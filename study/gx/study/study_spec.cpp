@@ -13,6 +13,7 @@
 #include "gx/sha256.hpp"
 #include "gx/sim/config.hpp"
 #include "gx/sim/protocol.hpp"
+#include "gx/sim/toml_file.hpp"
 
 namespace gx::study {
 
@@ -249,14 +250,7 @@ std::string protocol_toml(const KeyValues& config, const std::string& comment) {
 }
 
 StudySpec load_study(const std::string& path, const std::vector<std::string>& sets) {
-  toml::table tbl;
-  try {
-    tbl = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream s;
-    s << e.description() << " (line " << e.source().begin.line << ")";
-    throw InputError(path, s.str());
-  }
+  const toml::table tbl = sim::read_toml_file(path);
   check_known(tbl, "top level", {"study", "base", "axes", "report"}, path);
   StudySpec s;
   s.path = path;
