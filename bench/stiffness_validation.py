@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The stiffness validation of docs/study.md "Stiffness": a finished studies/stiffness.toml study.
 
-usage: stiffness_validation.py STUDY_DIR OUT_DIR
+usage: stiffness_validation.py STUDY_DIR [STUDY_DIR ...] OUT_DIR   (the runs of all folders together)
 
 For each friction and stiffness scale: F6(t), gamma(t) (packing fraction) and the class
 fractions (HCP, FCC, surface hexagon, other) of every replica (seed), their mean, and for each
@@ -39,16 +39,19 @@ def load_run(path):
 
 
 def main():
-    study, out_dir = sys.argv[1], sys.argv[2]
+    studies, out_dir = sys.argv[1:-1], sys.argv[-1]
     os.makedirs(out_dir, exist_ok=True)
-    plan = json.load(open(os.path.join(study, "study.json")))
     groups = {}  # (friction, scale) -> list of runs
-    for h, r in plan["runs"].items():
-        sim = os.path.join(study, "runs", h, "sim.h5")
-        if not os.path.exists(sim):
-            continue
-        key = (float(r["axes"]["material.friction"]), float(r["axes"]["material.stiffness_scale"]))
-        groups.setdefault(key, []).append((r["axes"].get("seed", "1"), load_run(sim)))
+    seen = set()
+    for study in studies:
+        plan = json.load(open(os.path.join(study, "study.json")))
+        for h, r in plan["runs"].items():
+            sim = os.path.join(study, "runs", h, "sim.h5")
+            if h in seen or not os.path.exists(sim):
+                continue
+            seen.add(h)
+            key = (float(r["axes"]["material.friction"]), float(r["axes"]["material.stiffness_scale"]))
+            groups.setdefault(key, []).append((r["axes"].get("seed", "1"), load_run(sim)))
     metrics = ["F6", "gamma"] + list(CLASSES)
     rows = []
     with open(os.path.join(out_dir, "stiffness_series.dat"), "w") as dat:
@@ -104,7 +107,7 @@ def write_figure(out_dir, keys, metrics):
     colours = {1.0: "#000000", 0.01: "#0072B2", 0.001: "#D55E00"}
     frictions = sorted({k[0] for k in keys})
     col = {m: 2 + 3 * i for i, m in enumerate(metrics)}
-    gp = ["set terminal pngcairo size 1200,800 enhanced font 'Sans,10'", "set output 'stiffness_validation.png'",
+    gp = ["set terminal pngcairo size 1000,680 enhanced font 'Sans,9'", "set output 'stiffness_validation.png'",
           f"set multiplot layout 2,{len(frictions)}", "set grid", "set key bottom right font ',9'",
           "set style fill transparent solid 0.2 noborder", "set xlabel 'vibration periods'"]
     for metric, ylabel in (("F6", "F_6"), ("gamma", "packing fraction")):
