@@ -92,22 +92,22 @@ int main(int argc, char** argv) {
     gx::add_common_options(app, "gx-study", common, false,
                            "gx-study run studies/mini.toml -o study/ --jobs 2 && gx-study report study/ -o report/");
     app.fallthrough();
-    std::string file, dir, out, exp, partition, account, time, snakemake = "snakemake";
-    std::vector<std::string> sets, frames, extra;
-    int jobs = 1;
-    bool slurm = false, dry = false, json = false, no_figures = false;
+    std::string file, dir, out, exp;
+    std::vector<std::string> sets, frames;
+    gx::study::EngineOptions eng;  // run's engine options, filled by the parser
+    bool json = false, no_figures = false;
     auto* run = app.add_subcommand("run", "expand the study, then run it with Snakemake (resumes what was interrupted)");
     run->add_option("study", file, "study file (TOML, docs/study.md)")->required()->check(CLI::ExistingFile);
     run->add_option("-o,--output", dir, "study folder (created; reused by later runs)")->required();
     run->add_option("--set", sets, "override a [base] key: key=value (repeatable)");
-    run->add_option("--jobs", jobs, "local: cores in use at once; Slurm: jobs queued at once")->check(CLI::Range(1, 100000));
-    run->add_flag("--slurm", slurm, "submit every job to Slurm (sbatch)");
-    run->add_option("--partition", partition, "Slurm partition");
-    run->add_option("--account", account, "Slurm account");
-    run->add_option("--time", time, "Slurm time limit of every job (default: each job's estimate)");
-    run->add_flag("--dry-run", dry, "show what would run, run nothing");
-    run->add_option("--snakemake", snakemake, "the Snakemake executable")->capture_default_str();
-    run->add_option("--snakemake-arg", extra, "one more argument for Snakemake (repeatable)");
+    run->add_option("--jobs", eng.jobs, "local: cores in use at once; Slurm: jobs queued at once")->check(CLI::Range(1, 100000));
+    run->add_flag("--slurm", eng.slurm, "submit every job to Slurm (sbatch)");
+    run->add_option("--partition", eng.partition, "Slurm partition");
+    run->add_option("--account", eng.account, "Slurm account");
+    run->add_option("--time", eng.time, "Slurm time limit of every job (default: each job's estimate)");
+    run->add_flag("--dry-run", eng.dry_run, "show what would run, run nothing");
+    run->add_option("--snakemake", eng.snakemake, "the Snakemake executable")->capture_default_str();
+    run->add_option("--snakemake-arg", eng.extra, "one more argument for Snakemake (repeatable)");
     auto* st = app.add_subcommand("status", "done / running / failed / to-do per run, with periods done");
     st->add_option("study_dir", dir, "study folder")->required();
     st->add_flag("--json", json, "print JSON instead of the table");
@@ -123,18 +123,9 @@ int main(int argc, char** argv) {
     if (!gx::parse_or_help(app, argc, argv)) return gx::kExitOk;
 
     if (*run) {
-      if (!slurm && (!partition.empty() || !account.empty() || !time.empty()))
+      if (!eng.slurm && (!eng.partition.empty() || !eng.account.empty() || !eng.time.empty()))
         throw gx::UsageError("--partition, --account and --time need --slurm");
-      gx::study::EngineOptions eng;
-      eng.jobs = jobs;
-      eng.slurm = slurm;
-      eng.partition = partition;
-      eng.account = account;
-      eng.time = time;
-      eng.dry_run = dry;
       eng.quiet = common.quiet;
-      eng.snakemake = snakemake;
-      eng.extra = extra;
       return run_study(file, dir, sets, eng);
     }
     if (*st) {

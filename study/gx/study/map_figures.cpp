@@ -16,7 +16,6 @@ using cmp::gp_text;
 
 namespace {
 
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 // Top of the bed: the lid if there is one, else the highest sphere.
 double bed_top(const Packing& f) {
@@ -88,12 +87,12 @@ void StudyFigures::fig2(std::size_t ai) {
     std::vector<int> phase, leader;
     if (r) phase = classify_phases(r->series.F6_cw, r->series.F6_bw, r->series.stage, PhaseRule{}, &leader);
     const double ylo = y_top - (g + 1) * ch;
-    body << "  set label 1 " << quoted(gp_text(value_label(d_.geometry_axis, G[g]))) << " at screen 0.005," << gp_num(ylo + ch / 2)
+    body << "  set label 1 " << gp_quote(gp_text(value_label(d_.geometry_axis, G[g]))) << " at screen 0.005," << gp_num(ylo + ch / 2)
          << " font ',10'\n";
     for (std::size_t c = 0; c < P.size(); ++c) {
       const double xlo = x0 + c * cw;
       if (g == 0)
-        body << "  set label 2 " << quoted(gp_text(gp_num(P[c]) + " periods")) << " at screen " << gp_num(xlo + cw / 2)
+        body << "  set label 2 " << gp_quote(gp_text(gp_num(P[c]) + " periods")) << " at screen " << gp_num(xlo + cw / 2)
              << "," << gp_num(y_top + 0.03) << " center font ',11'\n";
       const int k = r ? r->series.nearest(P[c]) : -1;
       const Packing* f = r ? d_.frame(*r, P[c]) : nullptr;
@@ -121,7 +120,7 @@ void StudyFigures::fig2(std::size_t ai) {
         if (name.empty())
           body << "  plot [0:1][0.1:1] 2 notitle\n";
         else
-          body << "  plot " << quoted(name) << " index " << plane << " u 1:2:3 w image notitle\n";
+          body << "  plot " << gp_quote(name) << " index " << plane << " u 1:2:3 w image notitle\n";
         if (plane == 0) body << "  unset object 1; unset label 1; unset label 2\n";
       }
     }
@@ -135,7 +134,7 @@ void StudyFigures::fig2(std::size_t ai) {
          << ",0.028 font ',10'\n";
   }
   body << "  set colorbox user origin screen 0.955,0.1 size screen 0.012,0.7; set cbtics font ',9'\n"
-       << "  set cblabel 'coarse-grained S_6'\n  set origin 0.0,0.0; set size 0.001,0.001\n  plot " << quoted(last_name)
+       << "  set cblabel 'coarse-grained S_6'\n  set origin 0.0,0.0; set size 0.001,0.001\n  plot " << gp_quote(last_name)
        << " index 0 u 1:2:3 w image notitle\n  unset multiplot\n";
   if (!any) return missing(rec, "no finished run of " + value_label(d_.amplitude_axis, a));
   w_.script(rec, 260 * int(P.size()) + 120, 230 * int(G.size()) + 90, "set size ratio 0\n", body.str());
@@ -180,7 +179,7 @@ void StudyFigures::fig5() {
     const RunData* r = run(rows[ri].first, rows[ri].second);
     for (std::size_t c = 0; c < P.size(); ++c) {
       const Packing* f = r ? d_.frame(*r, P[c]) : nullptr;
-      body << "  set title " << quoted(gp_text(value_label(d_.geometry_axis, rows[ri].first) + ", " +
+      body << "  set title " << gp_quote(gp_text(value_label(d_.geometry_axis, rows[ri].first) + ", " +
                                                value_label(d_.amplitude_axis, rows[ri].second) + ", " + gp_num(P[c]) + " periods"))
            << " font ',9'\n";
       if (!f || !f->fields.count("w4")) {
@@ -193,7 +192,7 @@ void StudyFigures::fig5() {
         auto o = w_.open(rec, name);
         write_w4q6(o, *f);
       }
-      body << "  plot " << quoted(name) << " u 1:2:3 w image notitle\n";
+      body << "  plot " << gp_quote(name) << " u 1:2:3 w image notitle\n";
     }
   }
   body << "  unset multiplot\n";
@@ -219,7 +218,7 @@ void StudyFigures::fig7(std::size_t ai) {
     const Packing* f = r ? d_.frame(*r, -1) : nullptr;
     const std::string title = value_label(d_.geometry_axis, G[g]);
     if (!f || !f->fields.count("w4") || !f->int_fields.count("class")) {
-      body << "  set title " << quoted(gp_text(title + ": not finished")) << "\n" << empty_panel("not finished")
+      body << "  set title " << gp_quote(gp_text(title + ": not finished")) << "\n" << empty_panel("not finished")
            << empty_panel("not finished");
       continue;
     }
@@ -238,14 +237,14 @@ void StudyFigures::fig7(std::size_t ai) {
           o << gp_num(f->position[i].x() * 1e3) << ' ' << gp_num(f->position[i].z() * 1e3) << ' '
             << gp_num(f->radius[i] * 1e3 * 0.9) << ' ' << cmp::class_bin(cls[i]) << "\n";
     }
-    body << "  set title " << quoted(gp_text(title) + ": (W_4, Q_6) density") << "\n" << kRefLines
+    body << "  set title " << gp_quote(gp_text(title) + ": (W_4, Q_6) density") << "\n" << kRefLines
          << "  set xrange [-0.25:0.25]; set yrange [0:0.7]; set xlabel 'W_4'; set ylabel 'Q_6'; unset key\n"
-         << "  plot " << quoted(dn) << " u 1:2:3 w image notitle\n"
+         << "  plot " << gp_quote(dn) << " u 1:2:3 w image notitle\n"
          << "  unset arrow 11; unset arrow 12; unset arrow 13; unset arrow 14; set autoscale xy\n"
-         << "  set title " << quoted(gp_text(title + ": central slab |y| <= d/2 by class"))
+         << "  set title " << gp_quote(gp_text(title + ": central slab |y| <= d/2 by class"))
          << "\n  set xlabel 'x (mm)'; set ylabel 'z (mm)'; set size ratio -1; set style fill solid 0.9 border lc rgb '#444444'\n"
          << "  set key outside right top font ',9'\n"
-         << "  plot " << quoted(sn) << " u 1:2:3:($4==0?0xD62728:$4==1?0x1F77B4:$4==2?0x2CA02C:$4==3?0x9467BD:0xF2D22E) "
+         << "  plot " << gp_quote(sn) << " u 1:2:3:($4==0?0xD62728:$4==1?0x1F77B4:$4==2?0x2CA02C:$4==3?0x9467BD:0xF2D22E) "
          << "w circles lc rgb variable notitle, NaN w p pt 7 ps 2 lc rgb '#D62728' t 'HCP', NaN w p pt 7 ps 2 lc rgb "
          << "'#1F77B4' t 'FCC', NaN w p pt 7 ps 2 lc rgb '#2CA02C' t 'surface hex.', NaN w p pt 7 ps 2 lc rgb '#9467BD' "
          << "t 'BCC', NaN w p pt 7 ps 2 lc rgb '#F2D22E' t 'other'\n  set size noratio; unset key\n";

@@ -19,7 +19,6 @@ namespace {
 const char* kLine[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000"};
 std::string line_colour(std::size_t i) { return kLine[i % 7]; }
 
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 // x of the time plots: vibration periods of the settled and vibrating frames (stage 0, 1).
 const char* kVibX = "($3<=1?$1:NaN)";
@@ -27,6 +26,8 @@ const char* kVibX = "($3<=1?$1:NaN)";
 
 // An empty panel saying why: `plot NaN` or an empty file is a gnuplot error that would stop the
 // whole figure, a function outside fixed ranges draws an empty frame.
+std::string gp_quote(const std::string& s) { return "'" + s + "'"; }
+
 std::string empty_panel(const std::string& why) {
   return "  set label 99 '" + why + "' at graph 0.5,0.5 center\n  plot [0:1][0.1:1] 2 notitle\n  unset label 99\n";
 }
@@ -138,13 +139,13 @@ void StudyFigures::fig1() {
         f << "\n";
       }
     }
-    body << "  set title " << quoted(gp_text(value_label(d_.geometry_axis, G[g]) + ": Voronoi cell packing fraction"))
+    body << "  set title " << gp_quote(gp_text(value_label(d_.geometry_axis, G[g]) + ": Voronoi cell packing fraction"))
          << "\n  set xlabel 'local packing fraction'; set ylabel 'probability density'; set key top left font ',9'\n"
          << "  set style fill transparent solid 0.35 noborder\n  plot ";
     for (std::size_t i = 0; i < h.size(); ++i)
-      body << (i ? ", " : "") << quoted(name) << " u 1:" << i + 2 << " w boxes lc rgb '" << line_colour(i) << "' t "
-           << quoted(titles[i]);
-    body << "\n  set title " << quoted(gp_text(value_label(d_.geometry_axis, G[g]) + ": packing fraction and F6 while vibrating"))
+      body << (i ? ", " : "") << gp_quote(name) << " u 1:" << i + 2 << " w boxes lc rgb '" << line_colour(i) << "' t "
+           << gp_quote(titles[i]);
+    body << "\n  set title " << gp_quote(gp_text(value_label(d_.geometry_axis, G[g]) + ": packing fraction and F6 while vibrating"))
          << "\n  set xlabel 'vibration periods'; set ylabel 'F_6'; set y2label '\xCE\xB3 (packing fraction)'; set y2tics; set ytics nomirror\n"
          << "  set key bottom right font ',9'\n  plot ";
     bool first_line = true;
@@ -152,10 +153,10 @@ void StudyFigures::fig1() {
       const RunData* r = run(G[g], A[a]);
       if (!r) continue;
       any = true;
-      const std::string s = quoted(series_file(*r)), lab = value_label(d_.amplitude_axis, A[a]);
+      const std::string s = gp_quote(series_file(*r)), lab = value_label(d_.amplitude_axis, A[a]);
       body << (first_line ? "" : ", ") << s << " u " << kVibX << ":4 w l lw 2 lc rgb '" << line_colour(a) << "' t "
-           << quoted("F_6, " + gp_text(lab)) << ", " << s << " u " << kVibX << ":8 axes x1y2 w l dt 2 lc rgb '"
-           << line_colour(a) << "' t " << quoted("\xCE\xB3, " + gp_text(lab));
+           << gp_quote("F_6, " + gp_text(lab)) << ", " << s << " u " << kVibX << ":8 axes x1y2 w l dt 2 lc rgb '"
+           << line_colour(a) << "' t " << gp_quote("\xCE\xB3, " + gp_text(lab));
       first_line = false;
     }
     if (first_line) body << "[0:1][0.1:1] 2 notitle";
@@ -177,7 +178,7 @@ void StudyFigures::fig3() {
        << "  set key bottom right font ',9'\n";
   bool any = false;
   for (const auto& g : G) {
-    body << "  set title " << quoted(gp_text(value_label(d_.geometry_axis, g) + " (solid: " +
+    body << "  set title " << gp_quote(gp_text(value_label(d_.geometry_axis, g) + " (solid: " +
                                              value_label(d_.amplitude_axis, A.front()) +
                                              (A.size() > 1 ? ", dashed: " + value_label(d_.amplitude_axis, A.back()) : "") + ")"))
          << "\n  plot ";
@@ -186,12 +187,12 @@ void StudyFigures::fig3() {
       const RunData* r = run(g, A[a]);
       if (!r) continue;
       any = true;
-      const std::string s = quoted(series_file(*r)), dt = a == 0 ? "1" : "2";
+      const std::string s = gp_quote(series_file(*r)), dt = a == 0 ? "1" : "2";
       const std::string sfx = A.size() > 1 ? ", " + value_label(d_.amplitude_axis, A[a]) : "";
       body << (first ? "" : ", ") << s << " u " << kVibX << ":5 w l lw 2 dt " << dt << " lc rgb '#D55E00' t "
-           << quoted(gp_text("CW" + sfx)) << ", " << s << " u " << kVibX << ":6 w l lw 2 dt " << dt
-           << " lc rgb '#0072B2' t " << quoted(gp_text("BW" + sfx)) << ", " << s << " u " << kVibX << ":7 w l lw 2 dt "
-           << dt << " lc rgb '#009E73' t " << quoted(gp_text("core" + sfx));
+           << gp_quote(gp_text("CW" + sfx)) << ", " << s << " u " << kVibX << ":6 w l lw 2 dt " << dt
+           << " lc rgb '#0072B2' t " << gp_quote(gp_text("BW" + sfx)) << ", " << s << " u " << kVibX << ":7 w l lw 2 dt "
+           << dt << " lc rgb '#009E73' t " << gp_quote(gp_text("core" + sfx));
       first = false;
     }
     if (first) body << "[0:1][0.1:1] 2 notitle";
@@ -215,7 +216,7 @@ void StudyFigures::fig4_s6() {
   for (std::size_t g = 0; g < G.size(); ++g)
     for (std::size_t a = 0; a < A.size(); ++a) {
       const RunData* r = run(G[g], A[a]);
-      body << "  set title " << quoted(gp_text(value_label(d_.geometry_axis, G[g]) + ", " + value_label(d_.amplitude_axis, A[a])))
+      body << "  set title " << gp_quote(gp_text(value_label(d_.geometry_axis, G[g]) + ", " + value_label(d_.amplitude_axis, A[a])))
            << "\n";
       if (!r) {
         body << empty_panel("not finished");
@@ -247,9 +248,9 @@ void StudyFigures::fig4_s6() {
       }
       body << "  plot ";
       for (std::size_t i = 0; i < got.size(); ++i)
-        body << (i ? ", " : "") << quoted(name) << " u 1:" << i + 2 << " w l lw 2 lc palette frac "
+        body << (i ? ", " : "") << gp_quote(name) << " u 1:" << i + 2 << " w l lw 2 lc palette frac "
              << gp_num(got.size() > 1 ? double(i) / double(got.size() - 1) : 0.0) << " t "
-             << quoted(gp_text(gp_num(got[i]) + " periods"));
+             << gp_quote(gp_text(gp_num(got[i]) + " periods"));
       if (got.empty()) body << "[0:1][0.1:1] 2 notitle";
       body << "\n";
     }
@@ -273,14 +274,14 @@ void StudyFigures::fig4_gt() {
   for (const auto& g : G)
     for (const auto& a : A) {
       const RunData* r = run(g, a);
-      body << "  set title " << quoted(gp_text(value_label(d_.geometry_axis, g) + ", " + value_label(d_.amplitude_axis, a)))
+      body << "  set title " << gp_quote(gp_text(value_label(d_.geometry_axis, g) + ", " + value_label(d_.amplitude_axis, a)))
            << "\n";
       if (!r) {
         body << empty_panel("not finished");
         continue;
       }
       any = true;
-      const std::string s = quoted(series_file(*r));
+      const std::string s = gp_quote(series_file(*r));
       const char* x = "($3==1?$1:NaN)";  // vibrating frames only: the settled bed is at rest
       body << "  plot " << s << " u " << x << ":11 w lp pt 7 ps 0.4 lw 2 lc rgb '#0072B2' t 'HC', " << s << " u " << x
            << ":12 w lp pt 7 ps 0.4 lw 2 lc rgb '#009E73' t 'MO', " << s << " u " << x
@@ -303,16 +304,16 @@ void StudyFigures::fig6() {
   body << "  set multiplot layout 1," << A.size() + 1 << "\n  set grid; set key top left font ',9'; set yrange [0:*]\n";
   bool any = false;
   for (const auto& a : A) {
-    body << "  set title " << quoted(gp_text("CW layer, " + value_label(d_.amplitude_axis, a) + " (solid: distorted HCP, dashed: rupture)"))
+    body << "  set title " << gp_quote(gp_text("CW layer, " + value_label(d_.amplitude_axis, a) + " (solid: distorted HCP, dashed: rupture)"))
          << "\n  set xlabel 'vibration periods'; set ylabel 'particles'\n  plot ";
     bool first = true;
     for (std::size_t g = 0; g < G.size(); ++g) {
       const RunData* r = run(G[g], a);
       if (!r) continue;
       any = true;
-      const std::string s = quoted(series_file(*r));
+      const std::string s = gp_quote(series_file(*r));
       body << (first ? "" : ", ") << s << " u " << kVibX << ":14 w l lw 2 lc rgb '" << line_colour(g) << "' t "
-           << quoted(gp_text(value_label(d_.geometry_axis, G[g]))) << ", " << s << " u " << kVibX
+           << gp_quote(gp_text(value_label(d_.geometry_axis, G[g]))) << ", " << s << " u " << kVibX
            << ":15 w l lw 2 dt 2 lc rgb '" << line_colour(g) << "' notitle";
       first = false;
     }
@@ -343,12 +344,12 @@ void StudyFigures::fig6() {
       }
     }
   }
-  body << "  set title " << quoted(gp_text("where: the unrolled wall, " + (r ? r->label : std::string("no run"))))
+  body << "  set title " << gp_quote(gp_text("where: the unrolled wall, " + (r ? r->label : std::string("no run"))))
        << "\n  set xlabel 'R {/Symbol q} (mm)'; set ylabel 'z (mm)'; set size ratio -1\n";
   if (n_wall == 0)
     body << empty_panel("no CW particles") << "  set size noratio\n  unset multiplot\n";
   else
-    body << "  plot " << quoted(name) << " u 1:($3==0?$2:NaN) w p pt 7 ps 0.5 lc rgb '#BBBBBB' t 'other CW', '' u 1:($3==1?$2:NaN) "
+    body << "  plot " << gp_quote(name) << " u 1:($3==0?$2:NaN) w p pt 7 ps 0.5 lc rgb '#BBBBBB' t 'other CW', '' u 1:($3==1?$2:NaN) "
        << "w p pt 7 ps 0.8 lc rgb '#0072B2' t 'distorted HCP', '' u 1:($3==2?$2:NaN) w p pt 7 ps 0.8 lc rgb '#E69F00' t 'rupture'\n"
        << "  set size noratio\n  unset multiplot\n";
   if (!any) return missing(rec, "no finished run");
@@ -368,7 +369,7 @@ void StudyFigures::fig8(const ExperimentLine& exp) {
        << "\n  set grid; set xlabel 'vibration periods'; set ylabel 'F_6'; set key bottom right font ',9'\n";
   bool any = false;
   for (const auto& g : G) {
-    body << "  set title " << quoted(gp_text(value_label(d_.geometry_axis, g) +
+    body << "  set title " << gp_quote(gp_text(value_label(d_.geometry_axis, g) +
                                              " (points at the right: final relaxed states)"))
          << "\n  plot ";
     bool first = true;
@@ -377,15 +378,15 @@ void StudyFigures::fig8(const ExperimentLine& exp) {
         const RunData* r = run(g, A[a], M[m]);
         if (!r) continue;
         any = true;
-        const std::string s = quoted(series_file(*r));
+        const std::string s = gp_quote(series_file(*r));
         const std::string lab = value_label(d_.friction_axis, M[m]) + (A.size() > 1 ? ", " + value_label(d_.amplitude_axis, A[a]) : "");
         body << (first ? "" : ", ") << s << " u " << kVibX << ":4 w l lw 2 dt " << a + 1 << " lc rgb '" << line_colour(m)
-             << "' t " << quoted(gp_text(lab.empty() ? r->label : lab)) << ", " << s
+             << "' t " << gp_quote(gp_text(lab.empty() ? r->label : lab)) << ", " << s
              << " u ($3==2?$1:NaN):4 w p pt 5 ps 1 lc rgb '" << line_colour(m) << "' notitle";
         first = false;
       }
     if (exp.present)
-      body << (first ? "" : ", ") << "F6_exp w l lw 2 dt 3 lc rgb '#000000' t " << quoted(gp_text(exp.label)), first = false;
+      body << (first ? "" : ", ") << "F6_exp w l lw 2 dt 3 lc rgb '#000000' t " << gp_quote(gp_text(exp.label)), first = false;
     if (first) body << "[0:1][0.1:1] 2 notitle";
     body << "\n";
   }

@@ -71,6 +71,8 @@ class StudyFigures {
   std::vector<PhaseCell> phases_;
 };
 
+// 'text' for a gnuplot script (the text already escaped with gp_text where it needs it).
+std::string gp_quote(const std::string& s);
 // The gnuplot commands of an empty panel with a centred note (study_figures.cpp).
 std::string empty_panel(const std::string& why);
 

@@ -76,12 +76,13 @@ nlohmann::json plan_json(const StudySpec& s, const std::string& bin_dir) {
   j["runs"] = nlohmann::json::object();
   j["run_order"] = nlohmann::json::array();
   for (const auto& r : s.runs) {
-    nlohmann::json e = resources_json(estimate_resources(r.config));
+    const Resources res = estimate_resources(r.config);
+    nlohmann::json e = resources_json(res);
     e["bed"] = r.bed_hash;
     e["label"] = r.label();
     e["axes"] = nlohmann::json::object();
     for (const auto& [k, v] : r.axes) e["axes"][k] = v;
-    e["periods"] = estimate_resources(r.config).periods;
+    e["periods"] = res.periods;
     j["runs"][r.hash] = e;
     j["run_order"].push_back(r.hash);
   }

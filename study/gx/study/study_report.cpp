@@ -18,11 +18,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) o += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : c == '"' ? "&quot;" : std::string(1, c);
-  return o;
-}
 std::string fmt(double v, int prec = 4) {
   if (!std::isfinite(v)) return "-";
   char b[32];
@@ -54,16 +49,16 @@ std::vector<RunRow> run_rows(const StudyData& d) {
 std::string html_page(const StudyData& d, const std::vector<RunRow>& rows, const std::vector<cmp::FigureRecord>& figs,
                       const std::vector<StudyFigures::PhaseCell>& phases) {
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>granxtal study " << esc(d.name)
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>granxtal study " << cmp::html_escape(d.name)
     << "</title>\n<style>body{font-family:sans-serif;max-width:1400px;margin:auto;padding:1em}"
        "img{max-width:100%;border:1px solid #ccc}table{border-collapse:collapse}td,th{border:1px solid #bbb;"
        "padding:2px 6px;text-align:left}figure{margin:1.5em 0}</style></head><body>\n";
-  h << "<h1>Study " << esc(d.name) << "</h1>\n<p>granxtal " << esc(gx::version()) << ". Figures follow the seed paper's "
+  h << "<h1>Study " << cmp::html_escape(d.name) << "</h1>\n<p>granxtal " << cmp::html_escape(gx::version()) << ". Figures follow the seed paper's "
     << "numbering (Figs. 1-8); each has its data (.dat) and a gnuplot script (.gp) beside it.</p>\n";
   h << "<h2>Runs</h2>\n<table><tr><th>run</th><th>hash</th><th>state</th><th>periods</th><th>F6 initial</th>"
        "<th>F6 final (relaxed)</th><th>&gamma; final</th></tr>\n";
   for (const auto& r : rows)
-    h << "<tr><td>" << esc(r.label) << "</td><td><code>" << r.hash << "</code></td><td>" << r.state << "</td><td>"
+    h << "<tr><td>" << cmp::html_escape(r.label) << "</td><td><code>" << r.hash << "</code></td><td>" << r.state << "</td><td>"
       << fmt(r.periods, 0) << "</td><td>" << fmt(r.f6_initial) << "</td><td>" << fmt(r.f6_final) << "</td><td>"
       << fmt(r.gamma_final) << "</td></tr>\n";
   h << "</table>\n";
@@ -71,19 +66,19 @@ std::string html_page(const StudyData& d, const std::vector<RunRow>& rows, const
     h << "<h2>Phases (Fig. 2)</h2>\n<p>Rule: docs/study.md \"Phase rule\" (F6 of the CW and BW layers, contrast 0.10, "
          "drop 0.10).</p>\n<table><tr><th>geometry</th><th>amplitude</th><th>periods</th><th>phase</th><th>leading mode</th></tr>\n";
     for (const auto& p : phases)
-      h << "<tr><td>" << esc(value_label(d.geometry_axis, p.geometry)) << "</td><td>"
-        << esc(value_label(d.amplitude_axis, p.amplitude)) << "</td><td>" << fmt(p.periods, 0) << "</td><td>"
+      h << "<tr><td>" << cmp::html_escape(value_label(d.geometry_axis, p.geometry)) << "</td><td>"
+        << cmp::html_escape(value_label(d.amplitude_axis, p.amplitude)) << "</td><td>" << fmt(p.periods, 0) << "</td><td>"
         << phase_name(p.phase) << "</td><td>" << (p.leader > 0 ? "cylindrical" : p.leader < 0 ? "bottom" : "-")
         << "</td></tr>\n";
     h << "</table>\n";
   }
   h << "<h2>Figures</h2>\n";
   for (const auto& f : figs) {
-    h << "<figure id=\"" << esc(f.name) << "\"><figcaption><b>" << esc(f.name) << "</b>: " << esc(f.title);
-    if (!f.pdf.empty()) h << " (<a href=\"" << esc(f.pdf) << "\">PDF</a>, <a href=\"" << esc(f.name) << ".gp\">script</a>)";
-    if (!f.note.empty()) h << " <i>" << esc(f.note) << "</i>";
+    h << "<figure id=\"" << cmp::html_escape(f.name) << "\"><figcaption><b>" << cmp::html_escape(f.name) << "</b>: " << cmp::html_escape(f.title);
+    if (!f.pdf.empty()) h << " (<a href=\"" << cmp::html_escape(f.pdf) << "\">PDF</a>, <a href=\"" << cmp::html_escape(f.name) << ".gp\">script</a>)";
+    if (!f.note.empty()) h << " <i>" << cmp::html_escape(f.note) << "</i>";
     h << "</figcaption>\n";
-    if (!f.png.empty()) h << "<img src=\"" << esc(f.png) << "\" alt=\"" << esc(f.title) << "\">\n";
+    if (!f.png.empty()) h << "<img src=\"" << cmp::html_escape(f.png) << "\" alt=\"" << cmp::html_escape(f.title) << "\">\n";
     h << "</figure>\n";
   }
   h << "</body></html>\n";
