@@ -44,18 +44,35 @@ void throw_if_interrupted() {
   if (g_signal) throw Interrupted(g_signal);
 }
 
+namespace {
+
+// Stops the command's whole process group: sh may have forked the program (gnuplot) rather than
+// exec'd it, and an orphan still writing into the output's temp folder would outlive its removal.
+void stop_process_group(pid_t pid, int& status) {
+  ::kill(-pid, SIGTERM);
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  for (int i = 0; i < 500 && ::kill(-pid, 0) == 0; ++i) ::usleep(10000);  // orphans: up to 5 s
+}
+
+}  // namespace
+
 int run_shell(const std::string& command) {
   throw_if_interrupted();
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setpgroup(&attr, 0);  // its own group, so that one kill reaches every process
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
   pid_t pid = 0;
   const char* argv[] = {"sh", "-c", command.c_str(), nullptr};
-  if (posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ) != 0) return -1;
+  const int spawned = posix_spawn(&pid, "/bin/sh", nullptr, &attr, const_cast<char**>(argv), environ);
+  posix_spawnattr_destroy(&attr);
+  if (spawned != 0) return -1;
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) return -1;
     if (g_signal) {
-      ::kill(pid, SIGTERM);
-      while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-      }
+      stop_process_group(pid, status);
       throw Interrupted(g_signal);
     }
   }

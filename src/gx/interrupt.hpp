@@ -23,7 +23,7 @@ void catch_interrupts();
 // Throws Interrupted once a signal arrived.
 void throw_if_interrupted();
 // Runs `command` with /bin/sh and waits for it; signals reach this process meanwhile (std::system
-// ignores SIGINT in the caller): on one, the child is terminated and Interrupted thrown. Returns
+// ignores SIGINT in the caller): on one, the command's process group (its own) is terminated and Interrupted thrown. Returns
 // the command's exit status (-1 when it could not be started or was killed).
 int run_shell(const std::string& command);
 
