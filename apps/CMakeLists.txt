@@ -1,3 +1,10 @@
+# gx::cli — what every tool's main() shares (gx/cli_main.hpp: common options, exceptions to exit
+# codes); the command-line parser (CLI11) is a dependency of the programs only, not of the libraries.
+add_library(gx_cli INTERFACE)
+add_library(gx::cli ALIAS gx_cli)
+target_include_directories(gx_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(gx_cli INTERFACE gx::io CLI11::CLI11)
+
 # Thin executables over the libraries. Build-tree names are the design card's (compare, analyze, ...);
 # installation adds gx- prefixed aliases beside them (ImageMagick also installs a `compare`).
 function(gx_add_tool name source)
@@ -10,7 +17,7 @@ function(gx_add_tool name source)
     endif()
   endforeach()
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_link_libraries(${name} PRIVATE gx::cli ${ARGN})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
   install(TARGETS ${name} RUNTIME DESTINATION bin)
   if(NOT name MATCHES "^gx-")

@@ -1,9 +1,8 @@
 # Benchmarks (Google Benchmark); speed is measured here, never asserted in tests.
-file(GLOB GX_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-foreach(src ${GX_BENCH_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE gx::ana gx::io benchmark::benchmark)
+set(GX_BENCHMARKS bench_demsim bench_io_formats bench_order_metrics bench_voronoi)
+foreach(name ${GX_BENCHMARKS})
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE gx::ana gx::io gx::cli benchmark::benchmark)
   if(TARGET gx::sim)
     target_link_libraries(${name} PRIVATE gx::sim)
   endif()

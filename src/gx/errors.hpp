@@ -1,5 +1,5 @@
 // Typed exceptions of every granxtal library. Only main() maps them to exit codes
-// (see cli_main.hpp): 1 runtime failure, 2 usage, 3 bad input, 4 no match / quality gate.
+// (see apps/gx/cli_main.hpp): 1 runtime failure, 2 usage, 3 bad input, 4 no match / quality gate.
 #pragma once
 #include <stdexcept>
 #include <string>
