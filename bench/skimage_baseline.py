@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The usual scikit-image pipeline, as the comparison baseline for xct2centroids (docs/benchmarks.md).
 
-usage: skimage_baseline.py SCAN.tif OUT.csv [--diameter-vox D]
+usage: skimage_baseline.py SCAN.tif|SCAN.mha OUT.csv [--diameter-vox D]
 Steps: Gaussian denoise (sigma 1) -> Otsu threshold -> Euclidean distance transform -> peak_local_max
 (min_distance = 0.35 D, D estimated from the 95th-percentile distance value unless given) -> watershed of
 -distance from the peaks, masked -> regionprops centroids (x_vox = column, y_vox = row, z_vox = page).
@@ -14,11 +14,20 @@ import tifffile
 from scipy import ndimage as ndi
 from skimage import filters, measure, segmentation, feature
 
+def read_mha(path):
+    """A MetaImage with LOCAL data (as bench/ct_render.py writes): array (z, y, x)."""
+    raw = open(path, "rb").read()
+    end = raw.index(b"ElementDataFile = LOCAL") + len(b"ElementDataFile = LOCAL\n")
+    h = dict(l.split(" = ", 1) for l in raw[:end].decode().splitlines() if " = " in l)
+    nx, ny, nz = (int(v) for v in h["DimSize"].split())
+    dtype = {"MET_USHORT": "<u2", "MET_UCHAR": "u1", "MET_SHORT": "<i2", "MET_FLOAT": "<f4"}[h["ElementType"]]
+    return np.frombuffer(raw[end:], dtype).reshape(nz, ny, nx)
+
 def main():
     scan, out = sys.argv[1], sys.argv[2]
     d_given = float(sys.argv[sys.argv.index("--diameter-vox") + 1]) if "--diameter-vox" in sys.argv else 0
     t0 = time.time()
-    vol = tifffile.imread(scan).astype(np.float32)  # (z, y, x)
+    vol = (read_mha(scan) if scan.endswith(".mha") else tifffile.imread(scan)).astype(np.float32)  # (z, y, x)
     sm = filters.gaussian(vol, sigma=1.0, preserve_range=True)
     t = filters.threshold_otsu(sm)
     mask = sm > t
